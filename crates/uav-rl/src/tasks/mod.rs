@@ -4,6 +4,7 @@
 pub mod cartpole;
 pub mod gridworld;
 pub mod pendulum;
+pub mod registry;
 
 pub use cartpole::CartPole;
 pub use gridworld::{GridWorld, GridWorldConfig};
