@@ -1,0 +1,26 @@
+"""Shared fixtures of the Python suite (run against the installed wheel)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+
+@pytest.fixture(scope="session")
+def uav_bin() -> str | None:
+    """The `uav` command of the same checkout, when the test command built it."""
+    path = os.environ.get("UAV_BIN")
+    if path and Path(path).is_file():
+        return path
+    return shutil.which("uav")
+
+
+def run_uav(uav_bin: str, *args: str) -> subprocess.CompletedProcess:
+    """Runs `uav ARGS`, failing the test with its output when it fails."""
+    p = subprocess.run([uav_bin, *args], capture_output=True, text=True)
+    assert p.returncode == 0, f"uav {' '.join(args)} exited {p.returncode}:\n{p.stdout}\n{p.stderr}"
+    return p

@@ -1,0 +1,135 @@
+"""uav.train: the same run directory as `uav train`, the GIL released, Ctrl-C handled."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import uav
+from conftest import run_uav
+from test_policy import TINY, TINY_CONFIG
+
+
+def test_train_returns_the_run_and_writes_its_directory(tmp_path):
+    run = uav.train("pendulum", "td3", seed=1, steps=600, config=TINY_CONFIG, out=tmp_path / "r")
+    assert isinstance(run, uav.Run) and run.complete and run.steps == 600
+    for name in ("config.toml", "status.json", "metrics.csv", "evaluations.csv", "policy.safetensors", "policy.json"):
+        assert (run.run_dir / name).is_file(), name
+    assert run.status == {"status": "complete", "step": 600}
+    m = run.metrics
+    assert list(m["episode"]) == [0.0, 1.0, 2.0]  # 200-step episodes
+    assert np.all(m["length"] == 200)
+    assert run.final_mean_return == pytest.approx(run.evaluations["mean_return"][-1])
+    assert run.load_policy().meta["algorithm"] == "td3"
+    # Dotted keys work as nested ones, and the resolved config records them.
+    run2 = uav.train(
+        "pendulum", "td3", seed=1, steps=600, config={"train.learning_starts": 200, "train.eval_every": 600,
+                                                      "train.eval_episodes": 1, "train.checkpoint_every": 600},
+        out=tmp_path / "r2",
+    )
+    assert (run2.run_dir / "policy.safetensors").read_bytes() == (run.run_dir / "policy.safetensors").read_bytes()
+    with pytest.raises(uav.ConfigError, match="already exists"):
+        uav.train("pendulum", "td3", seed=1, steps=600, config=TINY_CONFIG, out=tmp_path / "r")
+    assert uav.evaluate(run.run_dir, episodes=2, seed=5)["episodes"] == 2
+
+
+def test_same_bytes_as_the_command_line(tmp_path, uav_bin):
+    if not uav_bin:
+        pytest.skip("the uav command is not built (the test command builds it)")
+    cli = tmp_path / "cli"
+    run_uav(uav_bin, "train", "pendulum", "--algo", "sac", "--seed", "2", "--out", str(cli), *TINY)
+    py = uav.train("pendulum", "sac", seed=2, steps=600, config=TINY_CONFIG, out=tmp_path / "py").run_dir
+    for name in ("policy.safetensors", "policy.json", "metrics.csv", "evaluations.csv", "status.json"):
+        assert (py / name).read_bytes() == (cli / name).read_bytes(), name
+    # config.toml differs only in nothing: the same resolved config.
+    assert (py / "config.toml").read_text() == (cli / "config.toml").read_text()
+    ckpts = sorted(p.name for p in (cli / "checkpoints").iterdir())
+    assert ckpts == sorted(p.name for p in (py / "checkpoints").iterdir())
+
+
+def test_training_releases_the_gil(tmp_path):
+    result = {}
+
+    def work():
+        result["run"] = uav.train(
+            "pendulum", "td3", seed=0, steps=1500,
+            config={"train": {"learning_starts": 100, "eval_every": 1500, "eval_episodes": 1}},
+            out=tmp_path / "gil",
+        )
+
+    t = threading.Thread(target=work)
+    t.start()
+    ticks = 0
+    while t.is_alive():
+        ticks += 1
+        time.sleep(0.0005)
+    t.join()
+    assert result["run"].complete
+    # With the GIL held for the whole run this loop could not have run during it.
+    assert ticks > 200, ticks
+
+
+CHILD = textwrap.dedent(
+    """
+    import os, signal, sys, time
+    import uav
+    try:
+        uav.train("pendulum", "td3", seed=0, steps=10_000_000, out=sys.argv[1],
+                  config={"train": {"learning_starts": 100, "eval_every": 0, "checkpoint_every": 0}})
+    except KeyboardInterrupt as e:
+        print("INTERRUPTED", e.run.steps, e.run.complete, flush=True)
+        # Python's own SIGINT handler is back: Ctrl-C raises KeyboardInterrupt again.
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)
+        except KeyboardInterrupt:
+            print("PYTHON_HANDLER_BACK", flush=True)
+        try:
+            uav.train("pendulum", "td3", out=sys.argv[1] + "-2")
+        except uav.UavError as e:
+            print("SECOND_RUN_REFUSED", flush=True)
+        sys.exit(3)
+    sys.exit(0)
+    """
+)
+
+
+def test_ctrl_c_stops_with_a_checkpoint(tmp_path):
+    out = tmp_path / "run"
+    child = subprocess.Popen([sys.executable, "-c", CHILD, str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline:
+            if (out / "status.json").is_file():
+                break
+            time.sleep(0.05)
+        else:
+            pytest.fail("training never started: " + child.stderr.read())
+        # Well past learning_starts, so the updates are running when the signal comes.
+        time.sleep(3)
+        child.send_signal(signal.SIGINT)
+        stdout, stderr = child.communicate(timeout=60)
+    finally:
+        if child.poll() is None:
+            child.kill()
+    assert child.returncode == 3, stdout + stderr
+    words = stdout.split()
+    assert words[0] == "INTERRUPTED" and words[2] == "False", stdout
+    steps = int(words[1])
+    assert "PYTHON_HANDLER_BACK" in stdout and "SECOND_RUN_REFUSED" in stdout, stdout
+    status = json.loads((out / "status.json").read_text())
+    assert status == {"status": "interrupted", "step": steps}
+    latest = (out / "checkpoints" / "latest").read_text().strip()
+    assert latest == f"step_{steps:010d}.ckpt"
+    assert (out / "checkpoints" / latest).is_file()
+    assert (out / "policy.safetensors").is_file()
