@@ -74,3 +74,17 @@ def test_bad_model_parameter_is_a_config_error():
         uav.dynamics.Quadrotor(mass=1.0)
     with pytest.raises(uav.StateError, match="expected 16"):
         uav.dynamics.Quadrotor().state = np.zeros(3)
+
+
+def test_type_stubs_name_every_public_object_of_the_extension():
+    import ast
+    from pathlib import Path
+
+    stub = Path(uav._uav.__file__).with_name("_uav.pyi")
+    assert stub.is_file() and stub.with_name("py.typed").is_file()
+    tree = ast.parse(stub.read_text())
+    stubbed = {n.name for n in tree.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
+    stubbed |= {t.id for n in tree.body if isinstance(n, ast.AnnAssign) for t in [n.target]}
+    public = {n for n in dir(uav._uav) if not n.startswith("_")} | {"__version__"}
+    assert public - {"SpaceSpec"} <= stubbed | {"__version__"}
+    assert stubbed - {"SpaceSpec", "__version__"} <= public
