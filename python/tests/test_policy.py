@@ -50,6 +50,24 @@ def numpy_forward(weights: dict[str, np.ndarray], meta: dict, obs: np.ndarray) -
     return x
 
 
+def assert_same_json(a, b, path="meta"):
+    # Floats to within an ulp: Rust's JSON parser rounds some long decimals to the
+    # neighbouring double (serde_json without its float_roundtrip feature).
+    assert type(a) is type(b), path
+    if isinstance(a, dict):
+        assert a.keys() == b.keys(), path
+        for k in a:
+            assert_same_json(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, list):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b)):
+            assert_same_json(x, y, f"{path}[{i}]")
+    elif isinstance(a, float):
+        assert abs(a - b) <= np.spacing(abs(b)), path
+    else:
+        assert a == b, path
+
+
 def test_numpy_forward_reproduces_policy_act(run_dir):
     weights = load_file(str(run_dir / "policy.safetensors"))
     meta = json.loads((run_dir / "policy.json").read_text())
@@ -57,7 +75,7 @@ def test_numpy_forward_reproduces_policy_act(run_dir):
         assert weights[f"layers.{i}.weight"].shape == (layer["outputs"], layer["inputs"])
         assert weights[f"layers.{i}.weight"].dtype == np.float32
     policy = uav.Policy.load(str(run_dir))
-    assert policy.meta == meta
+    assert_same_json(policy.meta, meta)
     obs = np.random.default_rng(0).uniform([-1, -1, -8], [1, 1, 8], size=(256, 3)).astype(np.float32)
     batch = policy.act(obs)
     assert batch.shape == (256, 1) and batch.dtype == np.float32

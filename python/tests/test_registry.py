@@ -47,17 +47,22 @@ def test_spaces_are_float32(gym_id):
 def test_reset_with_state_starts_from_exactly_that_state(gym_id):
     env = uav.make(gym_id, seed=3)
     env.reset(seed=5)
-    env.step(env.action_space.sample())
+    env.action_space.seed(0)
+    for _ in range(3):
+        env.step(env.action_space.sample())
     state = env.state()
-    other = uav.make(gym_id, seed=99)
-    obs, _ = other.reset(options={"state": state})
-    np.testing.assert_array_equal(other.state(), state)
-    # The same state and action give the same next step in both copies.
-    a = env.action_space.sample()
-    o1, r1, *_ = env.step(a)
-    o2, r2, *_ = other.step(a)
-    np.testing.assert_array_equal(o1, o2)
-    assert r1 == r2
+    # Two copies built with other seeds start from that state (the same reset seed, for
+    # tasks whose steps draw noise) and then step alike.
+    a, b = uav.make(gym_id, seed=1), uav.make(gym_id, seed=2)
+    oa, _ = a.reset(seed=11, options={"state": state})
+    ob, _ = b.reset(seed=11, options={"state": state})
+    np.testing.assert_array_equal(a.state(), state)
+    np.testing.assert_array_equal(b.state(), state)
+    np.testing.assert_array_equal(oa, ob)
+    act = env.action_space.sample()
+    sa, sb = a.step(act), b.step(act)
+    np.testing.assert_array_equal(sa[0], sb[0])
+    assert sa[1:4] == sb[1:4]
 
 
 @pytest.mark.parametrize("gym_id", IDS)
@@ -79,7 +84,7 @@ def test_same_seed_same_episode(gym_id):
     assert not all(np.array_equal(x, y) for x, y in zip(a, c))
 
 
-def test_pendulum_pendulum_exact_state_and_truncation():
+def test_pendulum_exact_state_and_truncation():
     env = gym.make("uav/Pendulum-v1")
     obs, _ = env.reset(options={"state": [np.pi / 3, -0.5]})
     np.testing.assert_array_equal(obs, np.array([np.cos(np.pi / 3), np.sin(np.pi / 3), -0.5], dtype=np.float32))
