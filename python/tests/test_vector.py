@@ -97,3 +97,40 @@ def test_bad_shapes_are_action_errors():
         vec.step(np.zeros((3, 1), dtype=np.float32))
     with pytest.raises(uav.ConfigError, match="num_envs"):
         uav.make_vec("uav/Pendulum-v1", 0)
+
+
+@pytest.mark.parametrize("gym_id", [t.gym_id for t in uav.tasks()])
+def test_every_task_vectorises_like_its_single_env(gym_id):
+    n = 2
+    vec = uav.make_vec(gym_id, n)
+    singles = [uav.make(gym_id) for _ in range(n)]
+    obs, _ = vec.reset(seed=20)
+    for i, env in enumerate(singles):
+        o, _ = env.reset(seed=20 + i)
+        np.testing.assert_array_equal(obs[i], o)
+    vec.single_action_space.seed(1)
+    ended = np.zeros(n, dtype=bool)
+    for _ in range(60):
+        actions = np.stack([vec.single_action_space.sample() for _ in range(n)])
+        obs, rew, term, trunc, info = vec.step(actions)
+        single_infos = []
+        for i, env in enumerate(singles):
+            if ended[i]:
+                o, single_info = env.reset()
+                np.testing.assert_array_equal(obs[i], o)
+            else:
+                o, r, te, tr, single_info = env.step(actions[i])
+                np.testing.assert_array_equal(obs[i], o)
+                assert (rew[i], term[i], trunc[i]) == (r, te, tr)
+            single_infos.append(single_info)
+        # Gymnasium's vector info layout: a value array and a `_key` mask per key, set
+        # exactly for the copies whose own info has the key.
+        keys = {k for k in info if not k.startswith("_")}
+        assert keys == {k for d in single_infos for k in d}
+        for key in keys:
+            for i, single_info in enumerate(single_infos):
+                assert info[f"_{key}"][i] == (key in single_info), key
+                if key in single_info:
+                    # NaN where a metric is undefined (e.g. no steady phase yet).
+                    assert np.array_equal(info[key][i], single_info[key], equal_nan=True), key
+        ended = term | trunc

@@ -6,6 +6,9 @@
 //! keeps from an earlier step are never overwritten. Episodes restart as Gymnasium's
 //! default `AutoresetMode.NEXT_STEP` does: the step after the one that ended an episode
 //! resets that copy and reports its first observation, reward 0 and both flags false.
+//! The info dict is Gymnasium's vector layout: each task scalar and, for the copies whose
+//! episode ended, `success` and the episode metrics, as `(num_envs,)` arrays with `_key`
+//! masks.
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -28,6 +31,32 @@ pub struct VectorCore {
     obs_space: Space,
     action_space: Space,
     map: ActionMap,
+    metric_names: Vec<&'static str>,
+}
+
+/// Per-copy info values in Gymnasium's vector layout: for each key a `(num_envs,)` array
+/// and a `_key` mask saying which copies reported it this step.
+struct InfoColumns {
+    n: usize,
+    columns: Vec<(&'static str, Vec<f64>, Vec<bool>)>,
+}
+
+impl InfoColumns {
+    fn new(n: usize) -> Self {
+        Self { n, columns: Vec::new() }
+    }
+
+    fn set(&mut self, key: &'static str, i: usize, v: f64) {
+        let col = match self.columns.iter().position(|c| c.0 == key) {
+            Some(j) => &mut self.columns[j],
+            None => {
+                self.columns.push((key, vec![0.0; self.n], vec![false; self.n]));
+                self.columns.last_mut().expect("just pushed")
+            }
+        };
+        col.1[i] = v;
+        col.2[i] = true;
+    }
 }
 
 impl std::fmt::Debug for VectorCore {
@@ -64,6 +93,7 @@ impl VectorCore {
             obs_space,
             action_space,
             map,
+            metric_names: envs[0].episode_metric_names(),
             envs: std::sync::Mutex::new(envs),
         })
     }
@@ -141,7 +171,8 @@ impl VectorCore {
         let rewards = PyArray1::<f64>::zeros(py, n, false);
         let terminated = PyArray1::<bool>::zeros(py, n, false);
         let truncated = PyArray1::<bool>::zeros(py, n, false);
-        let reset_error = {
+        let metric_names = &self.metric_names;
+        let (reset_error, infos) = {
             let (mut o, mut r, mut te, mut tr) =
                 (obs.readwrite(), rewards.readwrite(), terminated.readwrite(), truncated.readwrite());
             let internal = |e: numpy::AsSliceError| errors::InternalError::new_err(e.to_string());
@@ -155,6 +186,7 @@ impl VectorCore {
             let (needs_reset, acts, od, ad) = (&mut self.needs_reset, &self.actions, self.obs_dim, self.act_dim);
             py.detach(move || {
                 let mut err = None;
+                let mut infos = InfoColumns::new(n);
                 for (i, env) in envs.iter_mut().enumerate() {
                     let oi = &mut o[i * od..(i + 1) * od];
                     if needs_reset[i] {
@@ -169,22 +201,38 @@ impl VectorCore {
                     te[i] = out.terminated;
                     tr[i] = out.truncated;
                     needs_reset[i] = out.done();
+                    for (k, v) in env.info() {
+                        infos.set(k, i, *v);
+                    }
+                    if out.done() {
+                        let ep = env.episode_info();
+                        if let Some(s) = ep.success {
+                            infos.set("success", i, f64::from(u8::from(s)));
+                        }
+                        for (k, v) in metric_names.iter().zip(&ep.metrics) {
+                            infos.set(k, i, *v);
+                        }
+                    }
                 }
-                err
+                (err, infos)
             })
         };
         if let Some(e) = reset_error {
             return Err(rl_err(e));
         }
+        let info = PyDict::new(py);
+        for (name, values, mask) in infos.columns {
+            if name == "success" {
+                let v: Vec<bool> = values.iter().map(|x| *x != 0.0).collect();
+                info.set_item(name, PyArray1::from_vec(py, v))?;
+            } else {
+                info.set_item(name, PyArray1::from_vec(py, values))?;
+            }
+            info.set_item(format!("_{name}"), PyArray1::from_vec(py, mask))?;
+        }
         PyTuple::new(
             py,
-            [
-                obs.into_any(),
-                rewards.into_any(),
-                terminated.into_any(),
-                truncated.into_any(),
-                PyDict::new(py).into_any(),
-            ],
+            [obs.into_any(), rewards.into_any(), terminated.into_any(), truncated.into_any(), info.into_any()],
         )
     }
 
