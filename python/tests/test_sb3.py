@@ -48,3 +48,34 @@ def test_sac_learns_uav_pendulum():
     mean, _ = evaluate_policy(model, Monitor(gym.make("uav/Pendulum-v1")), n_eval_episodes=5, deterministic=True)
     # A random policy scores about -1,200; the swing-up is learnt by then (-124 measured).
     assert mean > -400.0, mean
+
+
+def test_rust_vec_env_behaves_as_dummy_vec_env():
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from uav.sb3 import VecEnv
+
+    n = 4
+    ours = VecEnv("uav/Pendulum-v1", n)
+    ref = DummyVecEnv([lambda: gym.make("uav/Pendulum-v1") for _ in range(n)])
+    ours.seed(5)
+    ref.seed(5)
+    np.testing.assert_array_equal(ours.reset(), ref.reset())
+    rng = np.random.default_rng(0)
+    ends = 0
+    for _ in range(410):
+        act = rng.uniform(-2, 2, size=(n, 1)).astype(np.float32)
+        oa, ra, da, ia = ours.step(act)
+        ob, rb, db, ib = ref.step(act)
+        np.testing.assert_array_equal(oa, ob)
+        np.testing.assert_array_equal(ra, rb)
+        np.testing.assert_array_equal(da, db)
+        for i in np.flatnonzero(db):
+            ends += 1
+            np.testing.assert_array_equal(ia[i]["terminal_observation"], ib[i]["terminal_observation"])
+            assert ia[i]["TimeLimit.truncated"] == ib[i]["TimeLimit.truncated"]
+    assert ends == 2 * n
+    torch.set_num_threads(1)
+    model = SAC("MlpPolicy", ours, learning_starts=50, batch_size=32, policy_kwargs={"net_arch": [32]}, seed=0, device="cpu")
+    model.learn(total_timesteps=200)
+    assert model.num_timesteps == 200

@@ -134,3 +134,29 @@ def test_every_task_vectorises_like_its_single_env(gym_id):
                     # NaN where a metric is undefined (e.g. no steady phase yet).
                     assert np.array_equal(info[key][i], single_info[key], equal_nan=True), key
         ended = term | trunc
+
+
+def test_same_step_autoreset_matches_gymnasiums_sync_vector_env():
+    n = 3
+    mode = gym.vector.AutoresetMode.SAME_STEP
+    ours = uav.make_vec("uav/Pendulum-v1", n, autoreset_mode=mode)
+    assert ours.metadata["autoreset_mode"] == mode
+    sync = gym.vector.SyncVectorEnv([lambda: uav.make("uav/Pendulum-v1") for _ in range(n)], autoreset_mode=mode)
+    a, _ = ours.reset(seed=9)
+    b, _ = sync.reset(seed=9)
+    np.testing.assert_array_equal(a, b)
+    ends = 0
+    for _ in range(420):
+        act = sync.action_space.sample()
+        a, ra, ta, tra, ia = ours.step(act)
+        b, rb, tb, trb, ib = sync.step(act)
+        np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(ra, rb)
+        np.testing.assert_array_equal(tra, trb)
+        assert ("final_obs" in ia) == ("final_obs" in ib)
+        if "final_obs" in ia:
+            ends += int(ia["_final_obs"].sum())
+            np.testing.assert_array_equal(ia["_final_obs"], ib["_final_obs"])
+            for i in np.flatnonzero(ib["_final_obs"]):
+                np.testing.assert_array_equal(ia["final_obs"][i], ib["final_obs"][i])
+    assert ends == 2 * n

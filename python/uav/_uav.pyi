@@ -34,7 +34,13 @@ class EnvCore:
 
 class VectorCore:
     def __init__(
-        self, task: str, num_envs: int, config_json: str = "{}", seed: int = 0, action_scale: str = "physical"
+        self,
+        task: str,
+        num_envs: int,
+        config_json: str = "{}",
+        seed: int = 0,
+        action_scale: str = "physical",
+        same_step: bool = False,
     ) -> None: ...
     @property
     def num_envs(self) -> int: ...

@@ -24,6 +24,10 @@ class VectorEnv(_GymVectorEnv):
     as Gymnasium's default ``AutoresetMode.NEXT_STEP``: the step after an episode ends
     resets that copy, returning its first observation with reward 0.
 
+    ``autoreset_mode=AutoresetMode.SAME_STEP`` resets a copy in the step that ends its
+    episode instead, with its last observation and info in ``info["final_obs"]`` and
+    ``info["final_info"]``, as Gymnasium's own vector environments do in that mode.
+
     ``reset(seed=s)`` seeds copy ``i`` with ``s + i``; ``options={"state": states}`` (one
     row per copy) starts every copy from an exact state.
     """
@@ -37,8 +41,16 @@ class VectorEnv(_GymVectorEnv):
         seed: int | None = None,
         action_scale: str = "physical",
         render_mode: str | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         **config: Any,
     ) -> None:
+        mode = AutoresetMode(autoreset_mode)
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise _uav.ConfigError(
+                f"invalid value for `autoreset_mode`: {mode} (accepted: NEXT_STEP, SAME_STEP)"
+            )
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self._same_step = mode == AutoresetMode.SAME_STEP
         if render_mode is not None:
             raise _uav.ConfigError(
                 f"invalid value for `render_mode`: {render_mode!r} (accepted: None)"
@@ -58,6 +70,7 @@ class VectorEnv(_GymVectorEnv):
             json.dumps(config),
             _fresh_seed() if seed is None else int(seed),
             action_scale,
+            self._same_step,
         )
         self.num_envs = int(num_envs)
         self.single_observation_space = space_from_spec(self._core.observation_space())
@@ -89,7 +102,16 @@ class VectorEnv(_GymVectorEnv):
         a = np.asarray(actions, dtype=np.float32)
         if a.shape != (self.num_envs, self._act_dim):
             a = a.reshape(self.num_envs, self._act_dim)
-        return self._core.step(a)
+        out = self._core.step(a)
+        info = out[4]
+        if "final_obs" in info:
+            # Gymnasium's layout: one observation object per copy, None where no episode ended.
+            rows = info["final_obs"]
+            final = np.full(self.num_envs, None, dtype=object)
+            for i in np.flatnonzero(info["_final_obs"]):
+                final[i] = rows[i]
+            info["final_obs"] = final
+        return out
 
     def states(self) -> np.ndarray:
         """Every copy's full simulator state, ``(num_envs, state_dim)`` float64."""

@@ -4,8 +4,10 @@
 //! Each call allocates the NumPy arrays it returns and the tasks write their observations
 //! straight into them, with the GIL released: no intermediate buffer, and arrays a caller
 //! keeps from an earlier step are never overwritten. Episodes restart as Gymnasium's
-//! default `AutoresetMode.NEXT_STEP` does: the step after the one that ended an episode
-//! resets that copy and reports its first observation, reward 0 and both flags false.
+//! default `AutoresetMode.NEXT_STEP` does (the step after the one that ended an episode
+//! resets that copy and reports its first observation, reward 0 and both flags false), or
+//! with `same_step` as `AutoresetMode.SAME_STEP` (the ending step resets the copy at once
+//! and reports the last observation and info under `final_obs` and `final_info`).
 //! The info dict is Gymnasium's vector layout: each task scalar and, for the copies whose
 //! episode ended, `success` and the episode metrics, as `(num_envs,)` arrays with `_key`
 //! masks.
@@ -32,6 +34,7 @@ pub struct VectorCore {
     action_space: Space,
     map: ActionMap,
     metric_names: Vec<&'static str>,
+    same_step: bool,
 }
 
 /// Per-copy info values in Gymnasium's vector layout: for each key a `(num_envs,)` array
@@ -39,11 +42,27 @@ pub struct VectorCore {
 struct InfoColumns {
     n: usize,
     columns: Vec<(&'static str, Vec<f64>, Vec<bool>)>,
+    /// The copies whose episode ended (used for `final_info`).
+    ended: Vec<bool>,
 }
 
 impl InfoColumns {
     fn new(n: usize) -> Self {
-        Self { n, columns: Vec::new() }
+        Self { n, columns: Vec::new(), ended: vec![false; n] }
+    }
+
+    fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, values, mask) in self.columns {
+            if name == "success" {
+                let v: Vec<bool> = values.iter().map(|x| *x != 0.0).collect();
+                d.set_item(name, PyArray1::from_vec(py, v))?;
+            } else {
+                d.set_item(name, PyArray1::from_vec(py, values))?;
+            }
+            d.set_item(format!("_{name}"), PyArray1::from_vec(py, mask))?;
+        }
+        Ok(d)
     }
 
     fn set(&mut self, key: &'static str, i: usize, v: f64) {
@@ -69,8 +88,15 @@ impl std::fmt::Debug for VectorCore {
 impl VectorCore {
     /// `num_envs` copies of `task` with a JSON config; copy `i` is built with seed `seed + i`.
     #[new]
-    #[pyo3(signature = (task, num_envs, config_json = "{}", seed = 0, action_scale = "physical"))]
-    fn new(task: &str, num_envs: usize, config_json: &str, seed: u64, action_scale: &str) -> PyResult<Self> {
+    #[pyo3(signature = (task, num_envs, config_json = "{}", seed = 0, action_scale = "physical", same_step = false))]
+    fn new(
+        task: &str,
+        num_envs: usize,
+        config_json: &str,
+        seed: u64,
+        action_scale: &str,
+        same_step: bool,
+    ) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(errors::config("invalid value for `num_envs`: 0 (accepted: an integer >= 1)"));
         }
@@ -94,6 +120,7 @@ impl VectorCore {
             action_space,
             map,
             metric_names: envs[0].episode_metric_names(),
+            same_step,
             envs: std::sync::Mutex::new(envs),
         })
     }
@@ -171,8 +198,9 @@ impl VectorCore {
         let rewards = PyArray1::<f64>::zeros(py, n, false);
         let terminated = PyArray1::<bool>::zeros(py, n, false);
         let truncated = PyArray1::<bool>::zeros(py, n, false);
-        let metric_names = &self.metric_names;
-        let (reset_error, infos) = {
+        let (metric_names, same_step) = (&self.metric_names, self.same_step);
+        let mut final_obs = Vec::new();
+        let (reset_error, infos, finals) = {
             let (mut o, mut r, mut te, mut tr) =
                 (obs.readwrite(), rewards.readwrite(), terminated.readwrite(), truncated.readwrite());
             let internal = |e: numpy::AsSliceError| errors::InternalError::new_err(e.to_string());
@@ -184,9 +212,13 @@ impl VectorCore {
             );
             let envs = self.envs.get_mut().unwrap_or_else(|p| p.into_inner());
             let (needs_reset, acts, od, ad) = (&mut self.needs_reset, &self.actions, self.obs_dim, self.act_dim);
+            let final_obs = &mut final_obs;
             py.detach(move || {
                 let mut err = None;
                 let mut infos = InfoColumns::new(n);
+                // SAME_STEP: the info of the step that ended an episode, and its last
+                // observation, go under `final_info` / `final_obs`.
+                let mut finals = InfoColumns::new(n);
                 for (i, env) in envs.iter_mut().enumerate() {
                     let oi = &mut o[i * od..(i + 1) * od];
                     if needs_reset[i] {
@@ -200,35 +232,46 @@ impl VectorCore {
                     r[i] = out.reward;
                     te[i] = out.terminated;
                     tr[i] = out.truncated;
-                    needs_reset[i] = out.done();
+                    let cols = if same_step && out.done() { &mut finals } else { &mut infos };
                     for (k, v) in env.info() {
-                        infos.set(k, i, *v);
+                        cols.set(k, i, *v);
                     }
                     if out.done() {
                         let ep = env.episode_info();
                         if let Some(s) = ep.success {
-                            infos.set("success", i, f64::from(u8::from(s)));
+                            cols.set("success", i, f64::from(u8::from(s)));
                         }
                         for (k, v) in metric_names.iter().zip(&ep.metrics) {
-                            infos.set(k, i, *v);
+                            cols.set(k, i, *v);
                         }
                     }
+                    if same_step && out.done() {
+                        if final_obs.is_empty() {
+                            final_obs.resize(n * od, 0.0);
+                        }
+                        final_obs[i * od..(i + 1) * od].copy_from_slice(oi);
+                        finals.ended[i] = true;
+                        if let Err(e) = env.reset(None, &ResetOptions::default(), oi) {
+                            err.get_or_insert(e);
+                        }
+                    } else {
+                        needs_reset[i] = out.done();
+                    }
                 }
-                (err, infos)
+                (err, infos, finals)
             })
         };
         if let Some(e) = reset_error {
             return Err(rl_err(e));
         }
-        let info = PyDict::new(py);
-        for (name, values, mask) in infos.columns {
-            if name == "success" {
-                let v: Vec<bool> = values.iter().map(|x| *x != 0.0).collect();
-                info.set_item(name, PyArray1::from_vec(py, v))?;
-            } else {
-                info.set_item(name, PyArray1::from_vec(py, values))?;
-            }
-            info.set_item(format!("_{name}"), PyArray1::from_vec(py, mask))?;
+        let info = infos.into_dict(py)?;
+        if finals.ended.iter().any(|e| *e) {
+            let mask = PyArray1::from_slice(py, &finals.ended);
+            let fo = PyArray1::from_vec(py, final_obs).reshape([n, self.obs_dim])?;
+            info.set_item("final_obs", fo)?;
+            info.set_item("_final_obs", mask.clone())?;
+            info.set_item("final_info", finals.into_dict(py)?)?;
+            info.set_item("_final_info", mask)?;
         }
         PyTuple::new(
             py,
