@@ -1,9 +1,12 @@
 //! The learners a trainer can drive, behind one type so checkpoints and policy files
 //! treat them alike.
+//!
+//! A discrete action travels as its index in `f32` (an action of width 1), so DQN shares
+//! the trainer, the replay buffers and the policy file with the actor-critic learners.
 
 use serde::{Deserialize, Serialize};
 
-use crate::algo::{Ddpg, Sac, Td3};
+use crate::algo::{Ddpg, Dqn, Sac, Td3};
 use crate::nn::Mlp;
 use crate::noise::Noise;
 use crate::policy::PolicyHead;
@@ -18,6 +21,8 @@ pub enum Agent {
     Td3(Box<Td3>),
     /// SAC (Algorithm 6).
     Sac(Box<Sac>),
+    /// DQN on a discrete action set (the thesis's point of comparison in section 4.1).
+    Dqn(Box<Dqn>),
 }
 
 /// Figures of one gradient update.
@@ -36,6 +41,7 @@ impl Agent {
             Agent::Ddpg(_) => "ddpg",
             Agent::Td3(_) => "td3",
             Agent::Sac(_) => "sac",
+            Agent::Dqn(_) => "dqn",
         }
     }
 
@@ -45,14 +51,17 @@ impl Agent {
             Agent::Ddpg(a) => a.act(obs, action),
             Agent::Td3(a) => a.act(obs, action),
             Agent::Sac(a) => a.act_deterministic(obs, action),
+            Agent::Dqn(a) => action[0] = a.greedy(obs) as f32,
         }
     }
 
     /// The exploratory action: the deterministic action plus exploration noise for DDPG
-    /// and TD3; a sample of the stochastic policy for SAC (which needs no added noise).
+    /// and TD3; a sample of the stochastic policy for SAC (which needs no added noise);
+    /// epsilon-greedy for DQN.
     pub fn explore(&mut self, obs: &[f32], action: &mut [f32], noise: &mut Noise, rng: &mut impl rand::Rng) {
         match self {
             Agent::Sac(a) => a.act_stochastic(obs, rng, action),
+            Agent::Dqn(a) => action[0] = a.act(obs, rng) as f32,
             _ => {
                 self.act(obs, action);
                 noise.perturb(action, rng);
@@ -60,7 +69,14 @@ impl Agent {
         }
     }
 
-    /// One gradient update on `batch`.
+    /// Whether [`Agent::update`] reports per-row TD errors (what prioritized buffers and
+    /// DERB need). SAC does not.
+    pub fn reports_td(&self) -> bool {
+        !matches!(self, Agent::Sac(_))
+    }
+
+    /// One gradient update on `batch`; `td_abs` receives each row's `|TD|` where
+    /// [`Agent::reports_td`].
     pub fn update(&mut self, batch: &Batch, rng: &mut impl rand::Rng, td_abs: &mut Vec<f32>) -> UpdateStats {
         match self {
             Agent::Ddpg(a) => {
@@ -69,21 +85,28 @@ impl Agent {
             }
             Agent::Td3(a) => {
                 let l = a.update(batch, rng);
+                td_abs.clear();
+                td_abs.extend_from_slice(a.last_td_abs());
                 UpdateStats { critic_loss: l.critic, actor_loss: l.actor }
             }
             Agent::Sac(a) => {
                 let l = a.update(batch, rng);
                 UpdateStats { critic_loss: l.critic, actor_loss: Some(l.actor) }
             }
+            Agent::Dqn(a) => {
+                let l = a.update(batch, td_abs);
+                UpdateStats { critic_loss: l.loss, actor_loss: None }
+            }
         }
     }
 
-    /// The actor network, as the policy file stores it.
+    /// The actor network (DQN's Q-network), as the policy file stores it.
     pub fn actor(&self) -> &Mlp {
         match self {
             Agent::Ddpg(a) => &a.actor,
             Agent::Td3(a) => &a.actor,
             Agent::Sac(a) => &a.actor,
+            Agent::Dqn(a) => &a.q,
         }
     }
 
@@ -91,6 +114,7 @@ impl Agent {
     pub fn head(&self) -> PolicyHead {
         match self {
             Agent::Sac(_) => PolicyHead::SquashedGaussianMean,
+            Agent::Dqn(_) => PolicyHead::Argmax,
             _ => PolicyHead::Deterministic,
         }
     }

@@ -86,8 +86,24 @@ pub struct ResetOptions {
     pub state: Option<Vec<f64>>,
 }
 
+/// One agent's share of a step of an environment whose agents share a policy.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AgentOutcome {
+    /// The agent's reward.
+    pub reward: f64,
+    /// The agent's own MDP reached a terminal state (no bootstrap for its transition).
+    pub terminated: bool,
+}
+
 /// A reinforcement-learning environment. Agents see actions in `[-1, 1]` per dimension
 /// (or a discrete index); each task scales them to its physical range.
+///
+/// An environment may hold several agents that act through one shared policy (the four
+/// followers of the formation task). It then reports their number in
+/// [`Env::shared_agents`]: its observation and action are that many equal-width rows one
+/// after the other, the spaces describe the whole (so that a Gymnasium user sees one
+/// ordinary environment), the policy sees one row, and [`Env::agent_outcomes`] splits the
+/// step's reward between the rows.
 pub trait Env {
     /// The observation space.
     fn observation_space(&self) -> Space;
@@ -115,6 +131,15 @@ pub trait Env {
     /// step that reported `terminated` or `truncated`).
     fn episode_info(&self) -> EpisodeInfo {
         EpisodeInfo::default()
+    }
+    /// How many agents share one policy (see the trait's documentation). Default 1.
+    fn shared_agents(&self) -> usize {
+        1
+    }
+    /// Each agent's reward and termination of the last step, [`Env::shared_agents`]
+    /// entries, when there is more than one agent. Default: none.
+    fn agent_outcomes(&self) -> &[AgentOutcome] {
+        &[]
     }
     /// The physical range that actions in `[-1, 1]` are scaled to, per dimension (for the
     /// policy file). Default: `[-1, 1]` itself.

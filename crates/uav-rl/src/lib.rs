@@ -14,5 +14,5 @@ pub mod replay;
 pub mod tasks;
 pub mod trainer;
 
-pub use env::{Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
+pub use env::{AgentOutcome, Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
 pub use error::{Result, RlError};

@@ -27,6 +27,10 @@ pub enum PolicyHead {
     /// The output is `[mean, log_std]` of a tanh-squashed Gaussian; the policy acts with
     /// `tanh(mean)` (SAC's deterministic action).
     SquashedGaussianMean,
+    /// The output is one value per discrete action; the policy acts with the index of the
+    /// largest (lowest index on ties) as `f32` (DQN). `action_dim` is 1 and the bounds are
+    /// `[0, n - 1]`, which [`Policy::act_physical`] leaves as they are.
+    Argmax,
 }
 
 /// The JSON sidecar `policy.json`.
@@ -174,7 +178,11 @@ impl Policy {
         let want_out = match meta.head {
             PolicyHead::Deterministic => meta.action_dim,
             PolicyHead::SquashedGaussianMean => 2 * meta.action_dim,
+            PolicyHead::Argmax => net.outputs().max(1),
         };
+        if meta.head == PolicyHead::Argmax && meta.action_dim != 1 {
+            return Err(bad_file(&json_path, format!("an argmax head has action_dim 1, not {}", meta.action_dim)));
+        }
         if net.inputs() != meta.obs_dim || net.outputs() != want_out {
             return Err(bad_file(
                 &json_path,
@@ -204,12 +212,24 @@ impl Policy {
                     *a = m.tanh();
                 }
             }
+            PolicyHead::Argmax => {
+                let mut best = 0;
+                for (i, &v) in self.out.iter().enumerate().skip(1) {
+                    if v > self.out[best] {
+                        best = i;
+                    }
+                }
+                action[0] = best as f32;
+            }
         }
     }
 
-    /// The action scaled to its physical bounds.
+    /// The action scaled to its physical bounds (a discrete index stays an index).
     pub fn act_physical(&mut self, obs: &[f32], action: &mut [f32]) {
         self.act(obs, action);
+        if self.meta.head == PolicyHead::Argmax {
+            return;
+        }
         for ((a, lo), hi) in action.iter_mut().zip(&self.meta.action_low).zip(&self.meta.action_high) {
             *a = lo + (*a + 1.0) * 0.5 * (hi - lo);
         }

@@ -3,16 +3,20 @@
 //! Everything the loop carries from one step to the next lives in [`TrainState`], which
 //! is serialisable: a checkpoint is that struct, and resuming from it continues the run
 //! bit for bit as if it had never stopped.
+//!
+//! The replay buffer is any [`Memory`] kind; an environment whose agents share a policy
+//! ([`Env::shared_agents`] `K > 1`) stores `K` transitions a step, one per agent, and the
+//! learner sees one agent's row.
 
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::agent::{Agent, UpdateStats};
-use crate::env::{Env, EpisodeInfo, ResetOptions};
+use crate::env::{Env, EpisodeInfo, ResetOptions, Space};
 use crate::error::{Result, RlError};
 use crate::noise::{Noise, NoiseConfig};
-use crate::replay::{Batch, ReplayBuffer};
+use crate::replay::{Batch, Memory, MemoryConfig};
 
 /// The loop's settings. Defaults are RL Zoo's for Pendulum (TD3/DDPG).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -31,8 +35,11 @@ pub struct TrainConfig {
     pub gradient_steps: u32,
     /// Mini-batch size. Default 256.
     pub batch_size: usize,
-    /// Replay buffer capacity (transitions). Default 200,000.
+    /// Replay buffer capacity (transitions) of the uniform and prioritized kinds. Default
+    /// 200,000.
     pub buffer_size: usize,
+    /// The kind of replay buffer. Default uniform.
+    pub memory: MemoryConfig,
     /// Exploration noise added to the actor's action. Default Gaussian, sigma 0.1.
     pub noise: NoiseConfig,
     /// Steps between deterministic evaluations; 0 evaluates only at the end. Default 5,000.
@@ -57,6 +64,7 @@ impl Default for TrainConfig {
             gradient_steps: 1,
             batch_size: 256,
             buffer_size: 200_000,
+            memory: MemoryConfig::Uniform,
             noise: NoiseConfig::Gaussian { sigma: 0.1 },
             eval_every: 5_000,
             eval_episodes: 10,
@@ -87,6 +95,7 @@ impl TrainConfig {
         if self.eval_episodes == 0 {
             return bad("eval_episodes", "0".into(), "an integer >= 1");
         }
+        self.memory.validate()?;
         match self.noise {
             NoiseConfig::Gaussian { sigma } if !(sigma.is_finite() && sigma >= 0.0) => {
                 bad("noise.sigma", sigma.to_string(), "a number >= 0")
@@ -107,7 +116,7 @@ pub struct TrainState<E> {
     /// The learner.
     pub agent: Agent,
     /// The replay buffer.
-    pub buffer: ReplayBuffer,
+    pub buffer: Memory,
     /// The exploration noise process.
     pub noise: Noise,
     /// The generator behind every random draw of training (actions, noise, sampling).
@@ -145,6 +154,9 @@ pub struct EpisodeRecord {
     pub last_update: Option<UpdateStats>,
     /// The task's success flag and episode metrics.
     pub info: EpisodeInfo,
+    /// The buffer's adaptive figure after the episode ([`Memory::adaptive_figure`]):
+    /// DERB's share of its second buffer, DCRB's capacity.
+    pub buffer_figure: Option<f64>,
 }
 
 /// One evaluation.
@@ -194,19 +206,43 @@ pub trait TrainObserver<E> {
 pub struct Silent;
 impl<E> TrainObserver<E> for Silent {}
 
+/// The width of one agent's observation and action in `env`, and the number of agents.
+pub fn agent_dims(env: &impl Env) -> Result<(usize, usize, usize)> {
+    let k = env.shared_agents().max(1);
+    let (obs, act) = (env.observation_space().dim(), env.action_space().dim());
+    if !obs.is_multiple_of(k) || !act.is_multiple_of(k) {
+        return Err(RlError::Internal(format!("{k} agents cannot share observations of {obs} or actions of {act}")));
+    }
+    Ok((obs / k, act / k, k))
+}
+
 impl<E: Env + Clone> TrainState<E> {
     /// A fresh run: the environment is reset with `seed`, the loop's generator is seeded
     /// from `seed` on a separate stream.
     pub fn new(agent: Agent, mut env: E, config: &TrainConfig, seed: u64, rng: ChaCha8Rng) -> Result<Self> {
         config.validate()?;
-        let obs_dim = env.observation_space().dim();
-        let act_dim = env.action_space().dim();
-        let mut obs = vec![0.0; obs_dim];
+        let (obs_dim, act_dim, _) = agent_dims(&env)?;
+        let buffer = Memory::new(&config.memory, obs_dim, act_dim, config.buffer_size, &env.episode_metric_names())?;
+        if buffer.wants_td() && !agent.reports_td() {
+            return Err(RlError::InvalidConfig {
+                key: "train.memory.kind".into(),
+                value: format!("{:?} with {}", config.memory.name(), agent.name()),
+                accepted: format!("uniform (a {} update reports no TD errors)", agent.name()),
+            });
+        }
+        if matches!(agent, Agent::Dqn(_)) != matches!(env.action_space(), Space::Discrete { .. }) {
+            return Err(RlError::InvalidConfig {
+                key: "algo".into(),
+                value: agent.name().into(),
+                accepted: "dqn for a discrete action space, an actor-critic learner for a continuous one".into(),
+            });
+        }
+        let mut obs = vec![0.0; env.observation_space().dim()];
         env.reset(Some(seed), &ResetOptions::default(), &mut obs)?;
         Ok(Self {
             agent,
-            buffer: ReplayBuffer::new(obs_dim, act_dim, config.buffer_size),
-            noise: Noise::new(config.noise, act_dim),
+            buffer,
+            noise: Noise::new(config.noise, env.action_space().dim()),
             rng,
             env,
             obs,
@@ -222,7 +258,19 @@ impl<E: Env + Clone> TrainState<E> {
 /// Runs deterministic evaluation episodes of `agent` on a copy of `env` with seeds
 /// `seed, seed + 1, ...`.
 pub fn evaluate<E: Env + Clone>(agent: &mut Agent, env: &E, episodes: u32, seed: u64) -> Result<Vec<f64>> {
-    evaluate_with(&mut env.clone(), episodes, seed, |obs, action| agent.act(obs, action))
+    let k = env.shared_agents().max(1);
+    evaluate_with(&mut env.clone(), episodes, seed, |obs, action| act_rows(k, obs, action, |o, a| agent.act(o, a)))
+}
+
+/// Applies a one-agent `act` to each of the `k` rows of a joint observation and action.
+pub fn act_rows(k: usize, obs: &[f32], action: &mut [f32], mut act: impl FnMut(&[f32], &mut [f32])) {
+    if k <= 1 {
+        return act(obs, action);
+    }
+    let (od, ad) = (obs.len() / k, action.len() / k);
+    for (o, a) in obs.chunks_exact(od).zip(action.chunks_exact_mut(ad)) {
+        act(o, a);
+    }
 }
 
 /// Runs `episodes` episodes of `env` with seeds `seed, seed + 1, ...`, choosing each action
@@ -262,28 +310,56 @@ pub fn train<E: Env + Clone>(
     observer: &mut impl TrainObserver<E>,
 ) -> Result<bool> {
     config.validate()?;
-    let act_dim = state.env.action_space().dim();
-    let mut action = vec![0.0f32; act_dim];
+    let (od, ad, k) = agent_dims(&state.env)?;
+    let space = state.env.action_space();
+    let mut action = vec![0.0f32; space.dim()];
     let mut next_obs = vec![0.0f32; state.obs.len()];
     let mut batch = Batch::default();
     let mut td_abs = Vec::new();
     let mut last_update = None;
     let episodes_done = |s: &TrainState<E>| config.max_episodes > 0 && s.episode >= config.max_episodes;
     while state.step < config.total_steps && !episodes_done(state) {
-        // Act: uniform random actions until learning starts, then the noisy policy.
+        // Act: uniform random actions until learning starts, then the exploring policy.
         if state.step < config.learning_starts {
-            for a in action.iter_mut() {
-                *a = state.rng.random_range(-1.0..=1.0);
+            match &space {
+                Space::Discrete { n } => action.iter_mut().for_each(|a| *a = state.rng.random_range(0..*n) as f32),
+                Space::Box { .. } => action.iter_mut().for_each(|a| *a = state.rng.random_range(-1.0..=1.0)),
             }
-        } else {
+        } else if k == 1 {
             state.agent.explore(&state.obs, &mut action, &mut state.noise, &mut state.rng);
+        } else {
+            // One deterministic action per agent, then the joint noise process over all rows.
+            let (agent, rng) = (&mut state.agent, &mut state.rng);
+            if matches!(agent, Agent::Dqn(_) | Agent::Sac(_)) {
+                let mut unused = Noise::new(NoiseConfig::Gaussian { sigma: 0.0 }, ad);
+                act_rows(k, &state.obs, &mut action, |o, a| agent.explore(o, a, &mut unused, rng));
+            } else {
+                act_rows(k, &state.obs, &mut action, |o, a| agent.act(o, a));
+                state.noise.perturb(&mut action, rng);
+            }
         }
         let out = state.env.step(&action, &mut next_obs);
-        state.buffer.push(&state.obs, &action, out.reward as f32, &next_obs, out.terminated);
+        if k == 1 {
+            state.buffer.push(&state.obs, &action, out.reward as f32, &next_obs, out.terminated);
+        } else {
+            let outcomes = state.env.agent_outcomes();
+            for i in 0..k {
+                let o = outcomes.get(i).copied().unwrap_or_default();
+                state.buffer.push(
+                    &state.obs[i * od..(i + 1) * od],
+                    &action[i * ad..(i + 1) * ad],
+                    o.reward as f32,
+                    &next_obs[i * od..(i + 1) * od],
+                    o.terminated,
+                );
+            }
+        }
         state.step += 1;
         state.episode_return += out.reward;
         state.episode_len += 1;
         if out.done() {
+            let info = state.env.episode_info();
+            state.buffer.end_episode(&info.metrics);
             observer.on_episode(&EpisodeRecord {
                 episode: state.episode,
                 step: state.step,
@@ -291,7 +367,8 @@ pub fn train<E: Env + Clone>(
                 length: state.episode_len,
                 terminated: out.terminated,
                 last_update,
-                info: state.env.episode_info(),
+                info,
+                buffer_figure: state.buffer.adaptive_figure(),
             })?;
             state.episode += 1;
             state.episode_return = 0.0;
@@ -307,6 +384,9 @@ pub fn train<E: Env + Clone>(
             for _ in 0..config.gradient_steps {
                 state.buffer.sample(config.batch_size, &mut state.rng, &mut batch);
                 last_update = Some(state.agent.update(&batch, &mut state.rng, &mut td_abs));
+                if state.buffer.wants_td() {
+                    state.buffer.after_update(&batch, &td_abs);
+                }
             }
         }
 

@@ -61,7 +61,7 @@ impl PidConfig {
 /// A PID controller. The derivative acts on the error rate given by the caller when it is
 /// known exactly (a measured rate avoids the derivative kick of a step reference), and on
 /// the backward difference of the error otherwise.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Pid {
     /// The gains and limits.
     pub config: PidConfig,

@@ -67,7 +67,7 @@ impl YawLoopConfig {
 }
 
 /// The yaw loop's state: two PIDs and the command limit.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct YawLoop {
     /// The configuration it was built from.
     pub config: YawLoopConfig,

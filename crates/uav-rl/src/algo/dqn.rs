@@ -93,7 +93,7 @@ struct Scratch {
 }
 
 /// The DQN learner: the online and target Q-networks and the optimiser.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Dqn {
     /// The configuration.
     pub config: DqnConfig,
@@ -104,6 +104,7 @@ pub struct Dqn {
     updates: u64,
     actions_taken: u64,
     n_actions: usize,
+    #[serde(skip)]
     scratch: Scratch,
 }
 
@@ -156,6 +157,11 @@ impl Dqn {
     /// The current exploration rate.
     pub fn epsilon(&self) -> f32 {
         self.config.epsilon(self.actions_taken)
+    }
+
+    /// The number of discrete actions.
+    pub fn n_actions(&self) -> usize {
+        self.n_actions
     }
 
     /// The greedy action `argmax_a Q(obs, a)`.

@@ -65,6 +65,7 @@ struct Scratch {
     d_action: Vec<f32>,
     grad_q: Vec<f32>,
     grad_a: Vec<f32>,
+    td_abs: Vec<f32>,
 }
 
 /// The TD3 learner: an actor, twin critics, their targets and optimisers.
@@ -135,6 +136,13 @@ impl Td3 {
         self.actor.predict(obs, &mut self.scratch.tape_a, action);
     }
 
+    /// `|y - Q1(s, a)|` of every row of the last update, before it (eq. 4.53 with the
+    /// clipped double-Q target; the first critic's error is the one prioritized replay
+    /// ranks by, as the thesis prints a single `Q`).
+    pub fn last_td_abs(&self) -> &[f32] {
+        &self.scratch.td_abs
+    }
+
     /// One TD3 update on a sampled batch (lines 8-15 of Algorithm 4).
     pub fn update(&mut self, batch: &Batch, rng: &mut impl rand::Rng) -> Td3Losses {
         let n = batch.len;
@@ -165,12 +173,16 @@ impl Td3 {
         // Critic regression toward y on (s, a), each critic with its own optimiser.
         concat_rows(&batch.obs, od, &batch.actions, ad, n, &mut s.critic_in);
         let mut critic_loss = 0.0;
+        s.td_abs.clear();
         for k in 0..2 {
             let critic = &self.critics[k];
             critic.forward(&s.critic_in, n, &mut s.tape_q);
             s.d_q.clear();
             for (i, (&q, &y)) in s.tape_q.output().iter().zip(&s.target_q).enumerate() {
                 let err = q - y;
+                if k == 0 {
+                    s.td_abs.push(err.abs());
+                }
                 critic_loss += batch.weights[i] * err * err / n as f32;
                 s.d_q.push(2.0 * batch.weights[i] * err / n as f32);
             }

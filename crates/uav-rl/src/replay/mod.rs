@@ -2,12 +2,14 @@
 
 pub mod dcrb;
 pub mod derb;
+pub mod memory;
 pub mod prioritized;
 pub mod sum_tree;
 pub mod uniform;
 
 pub use dcrb::{CapacityRule, Dcrb, DcrbConfig};
 pub use derb::{Derb, DerbConfig};
+pub use memory::{Memory, MemoryConfig};
 pub use prioritized::{PrioritizedConfig, PrioritizedReplay, PriorityVariant};
 pub use sum_tree::SumTree;
 pub use uniform::{Batch, ReplayBuffer};
