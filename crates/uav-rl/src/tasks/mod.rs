@@ -1,11 +1,15 @@
-//! The tasks: Pendulum-v1 as the reference that checks the algorithms against published
-//! results.
+//! The tasks: path following (section 4.1), formation control (section 4.2), and Pendulum-v1 as the reference that checks
+//! the algorithms against published results.
 
 pub mod cartpole;
+pub mod formation;
 pub mod gridworld;
+pub mod path_following;
 pub mod pendulum;
 pub mod registry;
 
 pub use cartpole::CartPole;
+pub use formation::{FormationEnv, FormationTaskConfig};
 pub use gridworld::{GridWorld, GridWorldConfig};
+pub use path_following::{PathFollowing, PathFollowingConfig};
 pub use pendulum::Pendulum;

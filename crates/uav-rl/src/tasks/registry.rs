@@ -3,7 +3,7 @@
 
 use crate::env::Env;
 use crate::error::{Result, RlError};
-use crate::tasks::Pendulum;
+use crate::tasks::{FormationEnv, PathFollowing, Pendulum};
 
 /// An environment behind a pointer, sendable to another thread (a Python binding releases
 /// the GIL while it steps, a sweep runs one per core).
@@ -23,12 +23,26 @@ pub struct TaskSpec {
 }
 
 /// The registered tasks.
-pub const TASKS: &[TaskSpec] = &[TaskSpec {
-    name: "pendulum",
-    gym_id: "uav/Pendulum-v1",
-    max_episode_steps: Some(200),
-    summary: "Gymnasium's Pendulum-v1, the reference task that checks the learning core",
-}];
+pub const TASKS: &[TaskSpec] = &[
+    TaskSpec {
+        name: "pendulum",
+        gym_id: "uav/Pendulum-v1",
+        max_episode_steps: Some(200),
+        summary: "Gymnasium's Pendulum-v1, the reference task that checks the learning core",
+    },
+    TaskSpec {
+        name: "path-following",
+        gym_id: "uav/PathFollowing-v0",
+        max_episode_steps: None,
+        summary: "fixed-wing path following with a PID yaw loop (section 4.1): circle, rectangle, sine missions",
+    },
+    TaskSpec {
+        name: "formation",
+        gym_id: "uav/Formation-v0",
+        max_episode_steps: None,
+        summary: "four followers hold a triangle behind a leader (section 4.2); the joint observation is 4 x 12, the action 4 x 3",
+    },
+];
 
 /// The spec of the task called `name` (its command-line name or its Gymnasium id).
 pub fn spec(name: &str) -> Result<&'static TaskSpec> {
@@ -59,6 +73,8 @@ pub fn make(name: &str, config: &serde_json::Value, seed: u64) -> Result<BoxedEn
             no_keys("pendulum")?;
             Ok(Box::new(Pendulum::new(seed)))
         }
+        "path-following" => Ok(Box::new(PathFollowing::new(parse_config("path-following", config)?, seed)?)),
+        "formation" => Ok(Box::new(FormationEnv::new(parse_config("formation", config)?, seed)?)),
         other => Err(RlError::Internal(format!("task {other} is listed but not built"))),
     }
 }

@@ -1,0 +1,694 @@
+//! Path following of a fixed-wing UAV (section 4.1): the agent commands a yaw angle at
+//! 10 Hz, the PID yaw loop turns it into rudder and aileron deflections of the lateral model
+//! (4.18-4.21), integrated at 100 Hz, and the kinematics (4.3) move the aircraft.
+//!
+//! - **Observation** (4.5), each in `[-1, 1]`: the cross-track error `ε / max_cross_track_m`
+//!   (signed, clipped), the course error `χ_d / π`, the distance to the next waypoint
+//!   `2 D_n / waypoint_spacing_m - 1` (clipped) and the perfect-tracking flag `B_pf` (0 or 1).
+//! - **Action** (4.6): the yaw command `ψ_d` in `[-30°, 30°]`, as `[-1, 1]` (DDPG) or one
+//!   of `dqn_actions` evenly spaced values (DQN).
+//! - **Reward**: the shaping difference (4.7-4.8).
+//!
+//! Departures from the printed formulation, and why:
+//!
+//! - `ψ_d` and `χ_d` are taken relative to the direction of the current path segment. Read
+//!   as absolute angles, a command limited to ±30° could never follow a circle or a
+//!   rectangle, and eq. 4.5's "perfect tracking" (`ε = 0` and `χ_d = 0`) only makes sense
+//!   for a course measured against the path. So the yaw loop is fed the heading relative to
+//!   the segment and the command relative to it; its ±30° limit applies to that command.
+//!   `χ_d` is the course over the ground (heading plus sideslip plus wind drift, eq. 4.4
+//!   with the wind) minus the segment's direction.
+//! - Eq. 4.7's `+10 B D_n` rewards distance from the next waypoint while tracking
+//!   perfectly, so the difference (4.8) would penalise progress along the path. The term
+//!   here is `+10 B (1 - D̃_n)` with `D̃_n = min(D_n / waypoint_spacing_m, 1)`: progress
+//!   toward the waypoint while on the path is rewarded.
+//! - The shaping terms use the normalised quantities (the thesis normalises the state);
+//!   with angles in radians and distances in metres the `10 ε` term would dwarf the others.
+//! - Leaving the cross-track bound ends the episode (the thesis's "stay too far from the
+//!   reference") with a documented penalty, `failure_penalty`: with shaping differences
+//!   alone, ending an episode early costs nothing.
+//!
+//! One episode is the three training missions of Fig. 4.3 in order (circle, rectangle,
+//! sine or cosine), sizes drawn per episode. A mission starts at its first waypoint with a
+//! random cross-track offset and heading error, a random crosswind and a random rudder trim
+//! error (which leaves a steady sideslip). It ends when the last waypoint is passed; the
+//! next mission then starts. An episode is *effective* (successful) when all three missions
+//! end at their terminal waypoint within their time limits, the cross-track error never
+//! exceeds `max_cross_track_m`, and its mean over the episode is at most
+//! `effective_mean_cross_track_m`: the thesis counts neither a failed arrival nor staying
+//! "too far from the reference" as effective, and gives no distance for the latter. The
+//! mean bound is what makes the rate measure tracking rather than survival: a policy that
+//! merely holds the path's direction already survives most episodes inside 50 m.
+
+pub mod paths;
+
+use std::f64::consts::PI;
+
+use nalgebra::{Vector2, Vector4};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use uav_dynamics::control::yaw_loop::{YawLoop, YawLoopConfig};
+use uav_dynamics::frames::wrap_pi;
+use uav_dynamics::models::fixed_wing_lateral::{FixedWingLateral, FixedWingLateralConfig, LateralState};
+
+pub use paths::{Path, Tracking, TrainingPaths};
+
+use crate::env::{Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
+use crate::error::{Result, RlError};
+
+/// Which missions an episode flies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scenario {
+    /// The three training missions of Fig. 4.3 (the default).
+    #[default]
+    Training,
+    /// The evaluation S-curve (like Fig. 4.7), one mission.
+    Curve,
+    /// The evaluation figure eight (like Fig. 4.8), one mission.
+    Complex,
+}
+
+impl Scenario {
+    /// Every scenario's name.
+    pub const NAMES: [&'static str; 3] = ["training", "curve", "complex"];
+
+    /// The scenario called `name`.
+    pub fn by_name(name: &str) -> Result<Self> {
+        match name {
+            "training" => Ok(Scenario::Training),
+            "curve" => Ok(Scenario::Curve),
+            "complex" => Ok(Scenario::Complex),
+            other => Err(RlError::InvalidConfig {
+                key: "scenario".into(),
+                value: format!("{other:?}"),
+                accepted: Self::NAMES.join(", "),
+            }),
+        }
+    }
+}
+
+/// Settings of the path-following task. Values the thesis gives are its own; the rest are
+/// documented choices.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PathFollowingConfig {
+    /// The aircraft (speed 25 m/s, step 0.01 s, deflections ±25°); its wind fields are
+    /// overwritten per mission by the drawn crosswind.
+    pub model: FixedWingLateralConfig,
+    /// The PID yaw loop (its ±30° command limit is section 4.1.1's).
+    pub yaw_loop: YawLoopConfig,
+    /// Which missions an episode flies. Default training.
+    pub scenario: Scenario,
+    /// Sizes of the training paths.
+    pub paths: TrainingPaths,
+    /// Time between decisions (s). Default 0.1: the thesis's 10 Hz.
+    pub decision_dt_s: f64,
+    /// Largest distance between consecutive waypoints (m). Default 25: one second of
+    /// flight, so that `D_n` is a short-range cue.
+    pub waypoint_spacing_m: f64,
+    /// Cross-track bound (m): beyond it the episode fails; also the normalisation of `ε`.
+    /// Default 50 m, two and a half initial offsets.
+    pub max_cross_track_m: f64,
+    /// Initial cross-track offset, drawn uniformly in `±` this (m). Default 20.
+    pub initial_offset_m: f64,
+    /// Initial heading error, drawn uniformly in `±` this (deg). Default 30.
+    pub initial_heading_error_deg: f64,
+    /// Crosswind speed, drawn uniformly in `[0, max]` with a uniform direction (m/s).
+    /// Default 3, about 12% of the airspeed.
+    pub max_wind_m_s: f64,
+    /// Rudder trim error, drawn uniformly in `±` this (deg): a steady sideslip the yaw loop's
+    /// proportional sideslip channel leaves. Default 1.
+    pub max_rudder_trim_deg: f64,
+    /// `B_pf = 1` when `|ε|` is below this (m) ... Default 1.
+    pub on_path_m: f64,
+    /// ... and `|χ_d|` below this (deg). Default 3.
+    pub on_course_deg: f64,
+    /// An effective episode keeps its mean `|ε|` at or below this (m). Default 5: the
+    /// steady offset a proportional law on this observation keeps in the strongest drawn
+    /// crosswind (a 7° crab angle) is about 4.6 m.
+    pub effective_mean_cross_track_m: f64,
+    /// Reward subtracted when the cross-track bound is left. Default 20: more than the
+    /// shaping can win back by recovering from the bound (about 14).
+    pub failure_penalty: f64,
+    /// A mission's time limit as a multiple of its length flown at airspeed. Default 2.
+    pub time_limit_factor: f64,
+    /// Number of yaw commands DQN chooses from, evenly spaced over `[-30°, 30°]`; 0 makes
+    /// the action continuous. Default 0.
+    pub dqn_actions: usize,
+}
+
+impl Default for PathFollowingConfig {
+    fn default() -> Self {
+        Self {
+            model: FixedWingLateralConfig::default(),
+            yaw_loop: YawLoopConfig::default(),
+            scenario: Scenario::Training,
+            paths: TrainingPaths::default(),
+            decision_dt_s: 0.1,
+            waypoint_spacing_m: 25.0,
+            max_cross_track_m: 50.0,
+            initial_offset_m: 20.0,
+            initial_heading_error_deg: 30.0,
+            max_wind_m_s: 3.0,
+            max_rudder_trim_deg: 1.0,
+            on_path_m: 1.0,
+            on_course_deg: 3.0,
+            effective_mean_cross_track_m: 5.0,
+            failure_penalty: 20.0,
+            time_limit_factor: 2.0,
+            dqn_actions: 0,
+        }
+    }
+}
+
+impl PathFollowingConfig {
+    /// Checks every value, naming the key at fault.
+    pub fn validate(&self) -> Result<()> {
+        self.model.validate()?;
+        self.yaw_loop.validate()?;
+        self.paths.validate()?;
+        let bad = |key: &str, v: f64, accepted: &str| {
+            Err(RlError::InvalidConfig { key: key.into(), value: v.to_string(), accepted: accepted.into() })
+        };
+        let substeps = self.decision_dt_s / self.model.dt_s;
+        if !(self.decision_dt_s > 0.0 && (substeps - substeps.round()).abs() < 1e-9 && substeps.round() >= 1.0) {
+            return bad("decision_dt_s", self.decision_dt_s, "a positive multiple of model.dt_s");
+        }
+        for (key, v) in [
+            ("waypoint_spacing_m", self.waypoint_spacing_m),
+            ("max_cross_track_m", self.max_cross_track_m),
+            ("on_path_m", self.on_path_m),
+            ("on_course_deg", self.on_course_deg),
+            ("time_limit_factor", self.time_limit_factor),
+            ("effective_mean_cross_track_m", self.effective_mean_cross_track_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(key, v, "a finite number > 0");
+            }
+        }
+        for (key, v) in [
+            ("initial_offset_m", self.initial_offset_m),
+            ("initial_heading_error_deg", self.initial_heading_error_deg),
+            ("max_wind_m_s", self.max_wind_m_s),
+            ("max_rudder_trim_deg", self.max_rudder_trim_deg),
+            ("failure_penalty", self.failure_penalty),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(key, v, "a finite number >= 0");
+            }
+        }
+        if self.initial_offset_m >= self.max_cross_track_m {
+            return bad("initial_offset_m", self.initial_offset_m, "less than max_cross_track_m");
+        }
+        if self.dqn_actions == 1 {
+            return bad("dqn_actions", 1.0, "0 (continuous) or at least 2");
+        }
+        Ok(())
+    }
+}
+
+/// The lateral model serialised as its config and state, so that a checkpoint carries the
+/// aircraft and the matrices are rebuilt on load.
+#[derive(Debug, Clone, PartialEq)]
+struct Aircraft(FixedWingLateral);
+
+impl Serialize for Aircraft {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        let st = self.0.state();
+        (self.0.config, [st.x[0], st.x[1], st.x[2], st.x[3], st.north_m, st.east_m]).serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Aircraft {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let (config, x): (FixedWingLateralConfig, [f64; 6]) = Deserialize::deserialize(d)?;
+        let mut m = FixedWingLateral::new(config).map_err(serde::de::Error::custom)?;
+        m.set_state(LateralState { x: Vector4::new(x[0], x[1], x[2], x[3]), north_m: x[4], east_m: x[5] });
+        Ok(Aircraft(m))
+    }
+}
+
+/// Names of [`PathFollowing::info`]'s scalars.
+pub const INFO_NAMES: [&str; 9] = [
+    "cross_track_m",
+    "path_heading_rad",
+    "course_error_rad",
+    "yaw_command_rad",
+    "to_next_m",
+    "perfect_tracking",
+    "mission",
+    "north_m",
+    "east_m",
+];
+
+/// The path-following environment.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PathFollowing {
+    config: PathFollowingConfig,
+    rng: ChaCha8Rng,
+    aircraft: Aircraft,
+    yaw_loop: YawLoop,
+    substeps: usize,
+    missions: Vec<Path>,
+    mission: usize,
+    segment: usize,
+    mission_steps: u64,
+    mission_limit: u64,
+    rudder_trim_rad: f64,
+    /// `(ψ̃_d, χ̃_d, ε̃)` of the previous decision, for the square roots of eq. 4.7.
+    prev_terms: [f64; 3],
+    prev_shaping: f64,
+    /// Episode statistics: sum and max of `|ε|`, decisions, missions completed.
+    sum_abs_ct: f64,
+    max_abs_ct: f64,
+    decisions: u64,
+    completed: usize,
+    failed: bool,
+    #[serde(skip, default = "blank_info")]
+    info: [(&'static str, f64); 9],
+}
+
+fn blank_info() -> [(&'static str, f64); 9] {
+    INFO_NAMES.map(|n| (n, 0.0))
+}
+
+impl PathFollowing {
+    /// A task with `config`, its generator seeded with `seed`.
+    pub fn new(config: PathFollowingConfig, seed: u64) -> Result<Self> {
+        config.validate()?;
+        let substeps = (config.decision_dt_s / config.model.dt_s).round() as usize;
+        Ok(Self {
+            aircraft: Aircraft(FixedWingLateral::new(config.model)?),
+            yaw_loop: YawLoop::new(config.yaw_loop)?,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            substeps,
+            missions: Vec::new(),
+            mission: 0,
+            segment: 0,
+            mission_steps: 0,
+            mission_limit: 0,
+            rudder_trim_rad: 0.0,
+            prev_terms: [0.0; 3],
+            prev_shaping: 0.0,
+            sum_abs_ct: 0.0,
+            max_abs_ct: 0.0,
+            decisions: 0,
+            completed: 0,
+            failed: false,
+            info: blank_info(),
+            config,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &PathFollowingConfig {
+        &self.config
+    }
+
+    /// The missions of the current episode.
+    pub fn missions(&self) -> &[Path] {
+        &self.missions
+    }
+
+    /// The mission being flown (index into [`PathFollowing::missions`]).
+    pub fn mission(&self) -> usize {
+        self.mission
+    }
+
+    /// The aircraft's state.
+    pub fn aircraft(&self) -> &LateralState {
+        self.aircraft.0.state()
+    }
+
+    /// The yaw command (rad, relative to the segment) of an action.
+    pub fn yaw_command_rad(&self, action: &[f32]) -> f64 {
+        let max = self.yaw_loop.max_yaw_command_rad();
+        let n = self.config.dqn_actions;
+        if n >= 2 {
+            let i = (action[0].max(0.0) as usize).min(n - 1);
+            -max + 2.0 * max * i as f64 / (n - 1) as f64
+        } else {
+            f64::from(action[0]).clamp(-1.0, 1.0) * max
+        }
+    }
+
+    fn tracking(&self) -> Tracking {
+        let st = self.aircraft.0.state();
+        self.missions[self.mission].track(self.segment, [st.north_m, st.east_m])
+    }
+
+    /// Moves to the segment the aircraft is on; returns false once past the last one.
+    fn advance(&mut self) -> bool {
+        let path = &self.missions[self.mission];
+        loop {
+            let t = self.tracking();
+            if t.along_m < t.length_m {
+                return true;
+            }
+            if self.segment + 1 >= path.segments() {
+                return false;
+            }
+            self.segment += 1;
+        }
+    }
+
+    /// Course over the ground (rad): heading plus sideslip plus the wind's drift.
+    fn ground_course(&self) -> f64 {
+        let v: Vector2<f64> = self.aircraft.0.ground_velocity_m_s();
+        v[1].atan2(v[0])
+    }
+
+    /// Starts mission `m`: the aircraft at its start with the drawn offsets, a new wind and
+    /// trim; `exact` overrides the drawn aircraft state.
+    fn start_mission(&mut self, m: usize, exact: Option<&[f64]>) {
+        self.mission = m;
+        self.segment = 0;
+        self.mission_steps = 0;
+        let c = &self.config;
+        let path = &self.missions[m];
+        self.mission_limit =
+            (c.time_limit_factor * path.length_m() / c.model.speed_m_s / c.decision_dt_s).ceil() as u64 + 1;
+        let t0 = path.track(0, path.waypoints[0]);
+        let offset = self.rng.random_range(-1.0..=1.0) * c.initial_offset_m;
+        let heading_err = self.rng.random_range(-1.0..=1.0) * c.initial_heading_error_deg.to_radians();
+        let wind = self.rng.random_range(0.0..=1.0) * c.max_wind_m_s;
+        let wind_dir = self.rng.random_range(-PI..PI);
+        self.rudder_trim_rad = self.rng.random_range(-1.0..=1.0) * c.max_rudder_trim_deg.to_radians();
+        let (s, co) = t0.heading_rad.sin_cos();
+        // Left of the segment is (sin h, -cos h) in north-east.
+        let state = match exact {
+            Some(x) => LateralState { x: Vector4::new(x[0], x[1], x[2], x[3]), north_m: x[4], east_m: x[5] },
+            None => LateralState::at(
+                path.waypoints[0][0] + offset * s,
+                path.waypoints[0][1] - offset * co,
+                wrap_pi(t0.heading_rad + heading_err),
+            ),
+        };
+        self.aircraft.0.config.wind_north_m_s = wind * wind_dir.cos();
+        self.aircraft.0.config.wind_east_m_s = wind * wind_dir.sin();
+        self.aircraft.0.reset(state);
+        self.yaw_loop.reset();
+        self.advance();
+        let (terms, _) = self.terms(0.0);
+        self.prev_terms = terms;
+        self.prev_shaping = self.shaping(terms, terms, self.tracking());
+    }
+
+    /// The normalised `(ψ̃_d, χ̃_d, ε̃)` for a yaw command, and the course error (rad).
+    fn terms(&self, yaw_cmd: f64) -> ([f64; 3], f64) {
+        let t = self.tracking();
+        let chi = wrap_pi(self.ground_course() - t.heading_rad);
+        let eps = (t.cross_track_m / self.config.max_cross_track_m).clamp(-1.0, 1.0);
+        ([yaw_cmd / self.yaw_loop.max_yaw_command_rad(), chi / PI, eps], chi)
+    }
+
+    fn perfect(&self, t: &Tracking, chi: f64) -> bool {
+        t.cross_track_m.abs() < self.config.on_path_m && chi.abs() < self.config.on_course_deg.to_radians()
+    }
+
+    /// Eq. 4.7 on normalised terms (see the module's documentation).
+    fn shaping(&self, now: [f64; 3], prev: [f64; 3], t: Tracking) -> f64 {
+        let chi = now[1] * PI;
+        let b = if self.perfect(&t, chi) { 1.0 } else { 0.0 };
+        let d = (t.to_next_m / self.config.waypoint_spacing_m).min(1.0);
+        -(now[0].powi(2) + prev[0].powi(2)).sqrt()
+            - (now[1].powi(2) + prev[1].powi(2)).sqrt()
+            - 10.0 * (now[2].powi(2) + prev[2].powi(2)).sqrt()
+            + 10.0 * b * (1.0 - d)
+    }
+
+    fn write_obs(&self, obs: &mut [f32]) {
+        let t = self.tracking();
+        let (terms, chi) = self.terms(0.0);
+        obs[0] = terms[2] as f32;
+        obs[1] = terms[1] as f32;
+        obs[2] = (2.0 * (t.to_next_m / self.config.waypoint_spacing_m).min(1.0) - 1.0) as f32;
+        obs[3] = if self.perfect(&t, chi) { 1.0 } else { 0.0 };
+    }
+
+    fn update_info(&mut self, yaw_cmd: f64) {
+        let t = self.tracking();
+        let (_, chi) = self.terms(yaw_cmd);
+        let st = *self.aircraft.0.state();
+        let values = [
+            t.cross_track_m,
+            t.heading_rad,
+            chi,
+            yaw_cmd,
+            t.to_next_m,
+            f64::from(u8::from(self.perfect(&t, chi))),
+            self.mission as f64,
+        ];
+        for (slot, v) in self.info.iter_mut().zip(values.iter().chain(&[st.north_m, st.east_m])) {
+            slot.1 = *v;
+        }
+    }
+}
+
+impl Env for PathFollowing {
+    fn observation_space(&self) -> Space {
+        Space::Box { low: vec![-1.0, -1.0, -1.0, 0.0], high: vec![1.0; 4] }
+    }
+
+    fn action_space(&self) -> Space {
+        match self.config.dqn_actions {
+            n if n >= 2 => Space::Discrete { n },
+            _ => Space::uniform_box(1, -1.0, 1.0),
+        }
+    }
+
+    /// `options.state`, when given, is `[β, p, r, ψ, north, east]` (rad, rad/s, rad/s, rad,
+    /// m, m) of the aircraft at the start of the first mission; the paths, wind and trim
+    /// still come from the generator.
+    fn reset(&mut self, seed: Option<u64>, options: &ResetOptions, obs: &mut [f32]) -> Result<()> {
+        if let Some(s) = seed {
+            self.rng = ChaCha8Rng::seed_from_u64(s);
+        }
+        if let Some(st) = &options.state
+            && (st.len() != 6 || !st.iter().all(|v| v.is_finite()))
+        {
+            return Err(RlError::InvalidState(format!(
+                "PathFollowing takes [beta_rad, p_rad_s, r_rad_s, psi_rad, north_m, east_m] (6 finite values), got {st:?}"
+            )));
+        }
+        let spacing = self.config.waypoint_spacing_m;
+        self.missions = match self.config.scenario {
+            Scenario::Training => Path::training_missions(&self.config.paths, spacing, &mut self.rng).to_vec(),
+            Scenario::Curve => vec![Path::curve(spacing)],
+            Scenario::Complex => vec![Path::complex(spacing)],
+        };
+        self.sum_abs_ct = 0.0;
+        self.max_abs_ct = 0.0;
+        self.decisions = 0;
+        self.completed = 0;
+        self.failed = false;
+        self.start_mission(0, options.state.as_deref());
+        self.update_info(0.0);
+        self.write_obs(obs);
+        Ok(())
+    }
+
+    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> StepOutcome {
+        let yaw_cmd = self.yaw_command_rad(action);
+        let dt = self.aircraft.0.dt_s();
+        for _ in 0..self.substeps {
+            // The loop sees the heading relative to the segment (see the module docs).
+            let heading = self.tracking().heading_rad;
+            let mut x = self.aircraft.0.state().x;
+            x[FixedWingLateral::PSI] = wrap_pi(x[FixedWingLateral::PSI] - heading);
+            let mut u = self.yaw_loop.update(yaw_cmd, &x, dt);
+            u[FixedWingLateral::RUDDER] += self.rudder_trim_rad;
+            self.aircraft.0.step(&u);
+            if !self.advance() {
+                break;
+            }
+        }
+        self.mission_steps += 1;
+        self.decisions += 1;
+        let on_path = self.advance();
+        let t = self.tracking();
+        let (terms, _) = self.terms(yaw_cmd);
+        let shaping = self.shaping(terms, self.prev_terms, t);
+        let mut reward = shaping - self.prev_shaping;
+        self.prev_terms = terms;
+        self.prev_shaping = shaping;
+        let ct = t.cross_track_m.abs();
+        self.sum_abs_ct += ct;
+        self.max_abs_ct = self.max_abs_ct.max(ct);
+        self.update_info(yaw_cmd);
+
+        let (mut terminated, mut truncated) = (false, false);
+        if ct > self.config.max_cross_track_m {
+            reward -= self.config.failure_penalty;
+            self.failed = true;
+            terminated = true;
+        } else if !on_path {
+            self.completed += 1;
+            if self.mission + 1 < self.missions.len() {
+                self.start_mission(self.mission + 1, None);
+            } else {
+                terminated = true;
+            }
+        } else if self.mission_steps >= self.mission_limit {
+            truncated = true;
+        }
+        self.write_obs(obs);
+        StepOutcome { reward, terminated, truncated }
+    }
+
+    fn state(&self) -> Vec<f64> {
+        let st = self.aircraft.0.state();
+        vec![st.x[0], st.x[1], st.x[2], st.x[3], st.north_m, st.east_m]
+    }
+
+    fn info(&self) -> &[(&'static str, f64)] {
+        &self.info
+    }
+
+    fn episode_metric_names(&self) -> Vec<&'static str> {
+        vec!["mean_cross_track_error_m", "max_cross_track_error_m", "missions_completed"]
+    }
+
+    fn episode_info(&self) -> EpisodeInfo {
+        let mean = self.sum_abs_ct / self.decisions.max(1) as f64;
+        EpisodeInfo {
+            success: Some(
+                !self.failed
+                    && self.completed == self.missions.len()
+                    && mean <= self.config.effective_mean_cross_track_m,
+            ),
+            metrics: vec![mean, self.max_abs_ct, self.completed as f64],
+        }
+    }
+
+    fn physical_action_bounds(&self) -> (Vec<f32>, Vec<f32>) {
+        match self.config.dqn_actions {
+            n if n >= 2 => (vec![0.0], vec![(n - 1) as f32]),
+            _ => {
+                let m = self.yaw_loop.max_yaw_command_rad() as f32;
+                (vec![-m], vec![m])
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A proportional guidance law on the observation: the kind of policy the agent should
+    /// find.
+    fn guidance(obs: &[f32]) -> f32 {
+        (2.5 * obs[0] - 1.5 * obs[1]).clamp(-1.0, 1.0)
+    }
+
+    fn fly(env: &mut PathFollowing, seed: u64, mut policy: impl FnMut(&[f32]) -> f32) -> (f64, EpisodeInfo, u64) {
+        let mut obs = [0.0f32; 4];
+        env.reset(Some(seed), &ResetOptions::default(), &mut obs).unwrap();
+        let (mut ret, mut n) = (0.0, 0);
+        loop {
+            let out = env.step(&[policy(&obs)], &mut obs);
+            ret += out.reward;
+            n += 1;
+            assert!(obs.iter().all(|v| (-1.0..=1.0).contains(v)), "{obs:?}");
+            if out.done() {
+                return (ret, env.episode_info(), n);
+            }
+        }
+    }
+
+    #[test]
+    fn a_guidance_law_completes_every_mission_and_beats_flying_straight() {
+        let mut env = PathFollowing::new(PathFollowingConfig::default(), 0).unwrap();
+        let mut straight_successes = 0;
+        for seed in 0..8 {
+            let (ret, info, n) = fly(&mut env, seed, guidance);
+            assert_eq!(info.success, Some(true), "seed {seed}: {info:?} after {n} decisions");
+            assert!(info.metrics[0] < 5.0, "seed {seed}: mean |ct| {}", info.metrics[0]);
+            // Holding the segment's direction keeps the initial offset and drifts with the
+            // wind: it sometimes stays inside the bound, but far from the path.
+            let (ret0, info0, _) = fly(&mut env, seed, |_| 0.0);
+            straight_successes += usize::from(info0.success == Some(true));
+            assert!(info0.metrics[0] > 2.0 * info.metrics[0], "seed {seed}: {info0:?} vs {info:?}");
+            assert!(ret > ret0, "seed {seed}: {ret} vs {ret0}");
+        }
+        assert!(straight_successes < 8, "flying straight should fail some episodes");
+    }
+
+    #[test]
+    fn evaluation_paths_are_flyable() {
+        for scenario in [Scenario::Curve, Scenario::Complex] {
+            let mut env = PathFollowing::new(PathFollowingConfig { scenario, ..Default::default() }, 0).unwrap();
+            let (_, info, _) = fly(&mut env, 3, guidance);
+            assert_eq!(info.success, Some(true), "{scenario:?}: {info:?}");
+            assert_eq!(info.metrics[2], 1.0);
+        }
+    }
+
+    #[test]
+    fn same_seed_same_bits_and_exact_reset() {
+        let mut a = PathFollowing::new(PathFollowingConfig::default(), 0).unwrap();
+        let mut b = a.clone();
+        let (ra, ia, _) = fly(&mut a, 7, guidance);
+        let (rb, ib, _) = fly(&mut b, 7, guidance);
+        assert_eq!(ra.to_bits(), rb.to_bits());
+        assert_eq!(ia, ib);
+        let mut obs = [0.0f32; 4];
+        let st = vec![0.01, 0.0, 0.0, 0.3, 5.0, -2.0];
+        a.reset(Some(1), &ResetOptions { state: Some(st.clone()) }, &mut obs).unwrap();
+        assert_eq!(a.state(), st);
+        let bad = a.reset(None, &ResetOptions { state: Some(vec![0.0; 3]) }, &mut obs).unwrap_err().to_string();
+        assert!(bad.contains("6 finite values"), "{bad}");
+    }
+
+    #[test]
+    fn leaving_the_bound_fails_with_the_penalty() {
+        let mut env = PathFollowing::new(PathFollowingConfig::default(), 0).unwrap();
+        let mut obs = [0.0f32; 4];
+        env.reset(Some(2), &ResetOptions::default(), &mut obs).unwrap();
+        // Steer away from the path at full command until the bound is crossed.
+        let away = if obs[0] >= 0.0 { 1.0 } else { -1.0 };
+        let mut last = None;
+        for _ in 0..2000 {
+            let out = env.step(&[away], &mut obs);
+            if out.done() {
+                last = Some(out);
+                break;
+            }
+        }
+        let out = last.expect("the bound is crossed");
+        assert!(out.terminated && out.reward < -10.0, "{out:?}");
+        assert_eq!(env.episode_info().success, Some(false));
+    }
+
+    #[test]
+    fn discrete_commands_span_the_limit() {
+        let env = PathFollowing::new(PathFollowingConfig { dqn_actions: 7, ..Default::default() }, 0).unwrap();
+        assert_eq!(env.action_space(), Space::Discrete { n: 7 });
+        let m = 30f64.to_radians();
+        assert!((env.yaw_command_rad(&[0.0]) + m).abs() < 1e-12);
+        assert!(env.yaw_command_rad(&[3.0]).abs() < 1e-12);
+        assert!((env.yaw_command_rad(&[6.0]) - m).abs() < 1e-12);
+    }
+
+    #[test]
+    fn checkpoints_carry_the_aircraft() {
+        let mut env = PathFollowing::new(PathFollowingConfig::default(), 0).unwrap();
+        let mut obs = [0.0f32; 4];
+        env.reset(Some(4), &ResetOptions::default(), &mut obs).unwrap();
+        for _ in 0..37 {
+            env.step(&[0.2], &mut obs);
+        }
+        let bytes = postcard::to_allocvec(&env).unwrap();
+        let mut back: PathFollowing = postcard::from_bytes(&bytes).unwrap();
+        let (mut o1, mut o2) = ([0.0f32; 4], [0.0f32; 4]);
+        for _ in 0..50 {
+            let a = env.step(&[-0.3], &mut o1);
+            let b = back.step(&[-0.3], &mut o2);
+            assert_eq!(a.reward.to_bits(), b.reward.to_bits());
+        }
+        assert_eq!(o1, o2);
+    }
+}
