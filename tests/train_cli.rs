@@ -192,7 +192,7 @@ fn bad_input_exits_2_with_a_message_that_names_it() {
     let out = base.join("run");
     let o = out.to_str().unwrap();
     fails_with(&["train", "cartpole", "--out", o], &["cartpole", "pendulum"]);
-    fails_with(&["train", "pendulum", "--algo", "ppo", "--out", o], &["ppo", "ddpg, sac, td3"]);
+    fails_with(&["train", "pendulum", "--algo", "ppo", "--out", o], &["ppo", "td3, ddpg, sac"]);
     fails_with(&["train", "pendulum", "--preset", "fast", "--out", o], &["fast", "zoo, thesis"]);
     let bad_toml = base.join("bad.toml");
     std::fs::write(&bad_toml, "[train\nbatch_size = 3\n").unwrap();

@@ -4,18 +4,45 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use uav_rl::algo::{DdpgConfig, SacConfig, Td3Config};
+use uav_rl::algo::{DdpgConfig, DqnConfig, SacConfig, Td3Config};
 use uav_rl::noise::NoiseConfig;
+use uav_rl::replay::{DerbConfig, MemoryConfig};
+use uav_rl::tasks::{FormationTaskConfig, PathFollowingConfig};
 use uav_rl::trainer::TrainConfig;
 
 use crate::error::UsageError;
 
 /// Tasks `uav train` knows.
-pub const TASKS: &[&str] = &["pendulum"];
-/// Algorithms per task.
-pub const ALGOS: &[&str] = &["ddpg", "sac", "td3"];
+pub const TASKS: &[&str] = &["pendulum", "path-following", "formation"];
 /// Hyperparameter presets.
 pub const PRESETS: &[&str] = &["zoo", "thesis"];
+
+/// The algorithms `task` accepts; the first is its default.
+pub fn algos(task: &str) -> &'static [&'static str] {
+    match task {
+        "path-following" => &["derb-ddpg", "ddpg", "dqn"],
+        "formation" => &["td3", "ddpg"],
+        _ => &["td3", "ddpg", "sac"],
+    }
+}
+
+/// The presets `task` accepts; the first is its default. The thesis's own tasks have only
+/// the thesis's settings.
+pub fn presets(task: &str) -> &'static [&'static str] {
+    match task {
+        "pendulum" => PRESETS,
+        _ => &["thesis"],
+    }
+}
+
+/// The config section an algorithm's settings live in (`derb-ddpg` is DDPG with another
+/// buffer).
+fn section_of(algo: &str) -> &str {
+    match algo {
+        "derb-ddpg" => "ddpg",
+        other => other,
+    }
+}
 
 /// Everything a run needs, as written to the run directory's `config.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -40,24 +67,38 @@ pub struct RunConfig {
     /// SAC's settings, when `algo = "sac"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sac: Option<SacConfig>,
+    /// DQN's settings, when `algo = "dqn"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dqn: Option<DqnConfig>,
+    /// The path-following task's settings, when `task = "path-following"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path_following: Option<PathFollowingConfig>,
+    /// The formation task's settings, when `task = "formation"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub formation: Option<FormationTaskConfig>,
 }
 
 impl RunConfig {
     /// The algorithm sections that are present, by name.
     fn sections(&self) -> Vec<&'static str> {
-        [("td3", self.td3.is_some()), ("ddpg", self.ddpg.is_some()), ("sac", self.sac.is_some())]
-            .iter()
-            .filter(|(_, present)| *present)
-            .map(|(name, _)| *name)
-            .collect()
+        [
+            ("td3", self.td3.is_some()),
+            ("ddpg", self.ddpg.is_some()),
+            ("sac", self.sac.is_some()),
+            ("dqn", self.dqn.is_some()),
+        ]
+        .iter()
+        .filter(|(_, present)| *present)
+        .map(|(name, _)| *name)
+        .collect()
     }
 }
 
 /// The preset values for a task and algorithm.
 pub fn preset(task: &str, algo: &str, preset: &str, seed: u64) -> Result<RunConfig, UsageError> {
     one_of("task", task, TASKS)?;
-    one_of("--algo", algo, ALGOS)?;
-    one_of("--preset", preset, PRESETS)?;
+    one_of_for("--algo", algo, task, algos(task))?;
+    one_of_for("--preset", preset, task, presets(task))?;
     let mut c = RunConfig {
         task: task.into(),
         algo: algo.into(),
@@ -67,7 +108,18 @@ pub fn preset(task: &str, algo: &str, preset: &str, seed: u64) -> Result<RunConf
         td3: None,
         ddpg: None,
         sac: None,
+        dqn: None,
+        path_following: None,
+        formation: None,
     };
+    if task == "path-following" {
+        path_following_preset(&mut c);
+        return Ok(c);
+    }
+    if task == "formation" {
+        formation_preset(&mut c);
+        return Ok(c);
+    }
     match preset {
         // RL Zoo's SAC for Pendulum-v1 (sac.yml): lr 1e-3, 20,000 steps; the rest SB3's
         // defaults: [256, 256], batch 256, gamma 0.99, tau 0.005, learning starts 100,
@@ -150,12 +202,100 @@ pub fn preset(task: &str, algo: &str, preset: &str, seed: u64) -> Result<RunConf
     Ok(c)
 }
 
+/// Section 4.1.3's settings: lr 1e-3, gamma 0.98, tau 0.003, three hidden layers of 32,
+/// batch 20, 2,000 episodes, OU exploration (4.15). The thesis gives no OU parameters, buffer
+/// size or warm-up: OU sigma 0.15, theta 0.15, dt 0.1 (a stationary spread of 0.27 of the
+/// ±30° command, correlated over about 7 s), 100,000 transitions (DERB's RB1), 1,000 random
+/// steps; DERB's `eps_con` is the 50 m cross-track bound, so that its second buffer's share
+/// is the error as a fraction of the bound and stays the minority the text describes; DQN
+/// decays its epsilon over the first 200,000 steps (about 150 episodes) and picks from 7 yaw
+/// commands (every 10°).
+fn path_following_preset(c: &mut RunConfig) {
+    c.train = TrainConfig {
+        total_steps: 100_000_000,
+        max_episodes: 2_000,
+        learning_starts: 1_000,
+        batch_size: 20,
+        buffer_size: 100_000,
+        memory: MemoryConfig::Uniform,
+        noise: NoiseConfig::OrnsteinUhlenbeck { sigma: 0.15, theta: 0.15, dt: 0.1 },
+        eval_every: 250_000,
+        eval_episodes: 5,
+        checkpoint_every: 250_000,
+        ..TrainConfig::default()
+    };
+    let mut env = PathFollowingConfig::default();
+    match c.algo.as_str() {
+        "dqn" => {
+            env.dqn_actions = 7;
+            c.dqn = Some(DqnConfig { epsilon_decay_steps: 200_000, ..DqnConfig::default() });
+        }
+        algo => {
+            if algo == "derb-ddpg" {
+                c.train.memory = MemoryConfig::Derb {
+                    derb: DerbConfig { eps_con_m: env.max_cross_track_m, ..DerbConfig::default() },
+                    error_metric: "mean_cross_track_error_m".into(),
+                };
+            }
+            c.ddpg = Some(DdpgConfig::default());
+        }
+    }
+    c.path_following = Some(env);
+}
+
+/// Section 4.2.4's settings: TD3 (Algorithm 4) with lr 1e-3, gamma 0.98, tau 0.003, three
+/// hidden layers of 32, policy delay 2; the prioritized dynamic-capacity buffer (4.48-4.55);
+/// the curriculum of 3 x 2,000 episodes. Not given by the thesis: Gaussian exploration sigma
+/// 0.1 (TD3's usual); four updates a step on batches of 64, one update per stored
+/// transition (a step stores one per follower; with section 4.1's batch of 20 and one update
+/// a step, 1,000 episodes of case 1 ended at 1% success against 14% with these); 1,000
+/// random steps; a uniform or prioritized buffer of 100,000 transitions (the DCRB's initial
+/// capacity).
+fn formation_preset(c: &mut RunConfig) {
+    c.train = TrainConfig {
+        total_steps: 100_000_000,
+        max_episodes: 6_000,
+        learning_starts: 1_000,
+        batch_size: 64,
+        gradient_steps: 4,
+        buffer_size: 100_000,
+        memory: MemoryConfig::by_name("per-dcrb").expect("a known kind"),
+        noise: NoiseConfig::Gaussian { sigma: 0.1 },
+        eval_every: 400_000,
+        eval_episodes: 5,
+        checkpoint_every: 400_000,
+        ..TrainConfig::default()
+    };
+    match c.algo.as_str() {
+        "ddpg" => c.ddpg = Some(DdpgConfig::default()),
+        _ => c.td3 = Some(Td3Config::default()),
+    }
+    c.formation = Some(FormationTaskConfig::default());
+}
+
+fn one_of_for(what: &str, value: &str, task: &str, accepted: &[&str]) -> Result<(), UsageError> {
+    if accepted.contains(&value) {
+        Ok(())
+    } else {
+        Err(UsageError::new(format!("unknown {what} '{value}' for task {task} (accepted: {})", accepted.join(", "))))
+    }
+}
+
 fn one_of(what: &str, value: &str, accepted: &[&str]) -> Result<(), UsageError> {
     if accepted.contains(&value) {
         Ok(())
     } else {
         Err(UsageError::new(format!("unknown {what} '{value}' (accepted: {})", accepted.join(", "))))
     }
+}
+
+/// The `--set` entry that `--buffer KIND` stands for (checked here, so that an unknown kind
+/// is reported as the flag's error).
+pub fn buffer_set(kind: &str) -> Result<String, UsageError> {
+    MemoryConfig::by_name(kind).map_err(|_| {
+        UsageError::new(format!("invalid value '{kind}' for '--buffer' (accepted: uniform, per, derb, per-dcrb)"))
+    })?;
+    Ok(format!("train.memory={{ kind = \"{kind}\" }}"))
 }
 
 /// What the command line asks of the configuration.
@@ -184,8 +324,9 @@ pub fn resolve(task: &str, o: &Overrides) -> Result<RunConfig, UsageError> {
         None => None,
     };
     let from_file = |key: &str| file_table.as_ref().and_then(|t| t.get(key)).and_then(|v| v.as_str().map(String::from));
-    let algo = o.algo.clone().or_else(|| from_file("algo")).unwrap_or_else(|| "td3".into());
-    let preset_name = o.preset.clone().or_else(|| from_file("preset")).unwrap_or_else(|| "zoo".into());
+    one_of("task", task, TASKS)?;
+    let algo = o.algo.clone().or_else(|| from_file("algo")).unwrap_or_else(|| algos(task)[0].into());
+    let preset_name = o.preset.clone().or_else(|| from_file("preset")).unwrap_or_else(|| presets(task)[0].into());
     if let Some(file_task) = from_file("task")
         && file_task != task
     {
@@ -211,6 +352,7 @@ pub fn resolve(task: &str, o: &Overrides) -> Result<RunConfig, UsageError> {
     if let Some(episodes) = o.episodes {
         set_path(&mut table, "train.max_episodes", toml::Value::Integer(episodes as i64));
     }
+
     let mut set_keys = Vec::new();
     for s in &o.sets {
         let (key, value) = s
@@ -249,25 +391,112 @@ fn typed(table: toml::Table, source: &dyn Fn(&str) -> String) -> Result<RunConfi
         UsageError::new(format!("{}: key '{path}': {}", source(&path), e.inner()))
     })?;
     one_of("task", &config.task, TASKS)?;
-    one_of("algo", &config.algo, ALGOS)?;
-    one_of("preset", &config.preset, PRESETS)?;
+    one_of_for("algo", &config.algo, &config.task, algos(&config.task))?;
+    one_of_for("preset", &config.preset, &config.task, presets(&config.task))?;
     config.train.validate().map_err(|e| UsageError::new(format!("{}: {e}", source("train"))))?;
+    let want = section_of(&config.algo);
     let sections = config.sections();
-    if let Some(other) = sections.iter().find(|s| **s != config.algo) {
+    if let Some(other) = sections.iter().find(|s| **s != want) {
         return Err(UsageError::new(format!(
-            "{}: section [{other}] does not apply to algo '{}' (accepted: [{}])",
+            "{}: section [{other}] does not apply to algo '{}' (accepted: [{want}])",
             source(other),
             config.algo,
-            config.algo
         )));
     }
     if sections.is_empty() {
-        return Err(UsageError::new(format!("missing section [{}]", config.algo)));
+        return Err(UsageError::new(format!("missing section [{want}]")));
     }
+    check_task(&config, source)?;
     check_algo(&config).map_err(|(key, value, accepted)| {
         UsageError::new(format!("{}: invalid value for '{key}': {value} (accepted: {accepted})", source(&key)))
     })?;
     Ok(config)
+}
+
+/// The task section and the algorithm/buffer combinations each task accepts.
+fn check_task(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<(), UsageError> {
+    let kind = c.train.memory.name();
+    let combo = |accepted: &str| {
+        Err(UsageError::new(format!(
+            "{}: buffer '{kind}' cannot be used with algo '{}' on {} (accepted: {accepted})",
+            source("train.memory"),
+            c.algo,
+            c.task
+        )))
+    };
+    match c.task.as_str() {
+        "path-following" => {
+            if c.formation.is_some() {
+                return Err(UsageError::new(format!(
+                    "{}: section [formation] does not apply to task 'path-following'",
+                    source("formation")
+                )));
+            }
+            let env = c.path_following.as_ref().ok_or_else(|| UsageError::new("missing section [path_following]"))?;
+            env.validate()
+                .map_err(|e| UsageError::new(format!("{}: [path_following] {e}", source("path_following"))))?;
+            match c.algo.as_str() {
+                "derb-ddpg" if kind != "derb" => return combo("derb, which is what derb-ddpg means"),
+                "ddpg" if kind == "derb" => return combo("uniform or per; derb is --algo derb-ddpg"),
+                "dqn" if env.dqn_actions < 2 => {
+                    return Err(UsageError::new(format!(
+                        "{}: invalid value for 'path_following.dqn_actions': {} (accepted: an integer >= 2 for dqn)",
+                        source("path_following.dqn_actions"),
+                        env.dqn_actions
+                    )));
+                }
+                "ddpg" | "derb-ddpg" if env.dqn_actions != 0 => {
+                    return Err(UsageError::new(format!(
+                        "{}: invalid value for 'path_following.dqn_actions': {} (accepted: 0 for {})",
+                        source("path_following.dqn_actions"),
+                        env.dqn_actions,
+                        c.algo
+                    )));
+                }
+                _ => {}
+            }
+        }
+        "formation" => {
+            let env = c.formation.as_ref().ok_or_else(|| UsageError::new("missing section [formation]"))?;
+            env.validate().map_err(|e| UsageError::new(format!("{}: [formation] {e}", source("formation"))))?;
+            if kind == "derb" {
+                return combo(
+                    "uniform, per or per-dcrb: derb needs a cross-track error, which only path-following reports",
+                );
+            }
+            if c.path_following.is_some() {
+                return Err(UsageError::new(format!(
+                    "{}: section [path_following] does not apply to task 'formation'",
+                    source("path_following")
+                )));
+            }
+        }
+        _ => {
+            if c.formation.is_some() {
+                return Err(UsageError::new(format!(
+                    "{}: section [formation] does not apply to task '{}'",
+                    source("formation"),
+                    c.task
+                )));
+            }
+            if c.path_following.is_some() {
+                return Err(UsageError::new(format!(
+                    "{}: section [path_following] does not apply to task '{}'",
+                    source("path_following"),
+                    c.task
+                )));
+            }
+            if kind == "derb" {
+                return combo(
+                    "uniform, per or per-dcrb: derb needs a cross-track error, which only path-following reports",
+                );
+            }
+        }
+    }
+    if c.algo == "sac" && kind != "uniform" {
+        return combo("uniform: a SAC update reports no TD errors");
+    }
+    Ok(())
 }
 
 type Invalid = (String, String, &'static str);
@@ -303,6 +532,28 @@ fn check_algo(c: &RunConfig) -> Result<(), Invalid> {
     }
     if let Some(d) = &c.ddpg {
         check_common("ddpg", [&d.actor_hidden, &d.critic_hidden], [d.actor_lr, d.critic_lr], d.gamma, d.tau)?;
+    }
+    if let Some(d) = &c.dqn {
+        if d.hidden.is_empty() || d.hidden.iter().any(|&w| w == 0 || w > 4096) {
+            return Err(("dqn.hidden".into(), format!("{:?}", d.hidden), "a non-empty list of widths in 1..=4096"));
+        }
+        if !(d.lr.is_finite() && d.lr > 0.0) {
+            return Err(("dqn.lr".into(), d.lr.to_string(), "a number > 0"));
+        }
+        if !(d.gamma > 0.0 && d.gamma <= 1.0) {
+            return Err(("dqn.gamma".into(), d.gamma.to_string(), "a number in (0, 1]"));
+        }
+        if !(d.tau > 0.0 && d.tau <= 1.0) {
+            return Err(("dqn.tau".into(), d.tau.to_string(), "a number in (0, 1]"));
+        }
+        if d.target_update_interval == 0 {
+            return Err(("dqn.target_update_interval".into(), "0".into(), "an integer >= 1"));
+        }
+        for (key, v) in [("dqn.epsilon_start", d.epsilon_start), ("dqn.epsilon_end", d.epsilon_end)] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err((key.into(), v.to_string(), "a number in [0, 1]"));
+            }
+        }
     }
     if let Some(a) = &c.sac {
         check_common("sac", [&a.actor_hidden, &a.critic_hidden], [a.actor_lr, a.critic_lr], a.gamma, a.tau)?;
@@ -406,7 +657,7 @@ mod tests {
         let e = resolve("pendulum", &o).unwrap_err().to_string();
         assert!(e.contains("train.batch_size") && e.contains(">= 1"), "{e}");
         let o = Overrides { algo: Some("ppo".into()), ..Default::default() };
-        assert!(resolve("pendulum", &o).unwrap_err().to_string().contains("ddpg, sac, td3"));
+        assert!(resolve("pendulum", &o).unwrap_err().to_string().contains("td3, ddpg, sac"));
         assert!(resolve("cartpole", &Overrides::default()).unwrap_err().to_string().contains("pendulum"));
     }
 }

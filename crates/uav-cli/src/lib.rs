@@ -5,6 +5,10 @@
 pub mod bench;
 pub mod config;
 pub mod error;
+pub mod formation;
+pub mod parallel;
+pub mod path_following;
 pub mod planner;
+pub mod plot;
 pub mod run;
 pub mod sim;

@@ -117,12 +117,18 @@ struct SimArgs {
 
 #[derive(Debug, Args)]
 struct TrainArgs {
-    /// The task: pendulum, or planner (the chapter-3 Q-learning planners, with --reward).
+    /// The task: pendulum, path-following, formation, or planner (the chapter-3 Q-learning planners,
+    /// with --reward).
     #[arg(required_unless_present = "resume")]
     task: Option<String>,
-    /// The algorithm: ddpg, sac or td3 (default td3).
+    /// The algorithm: pendulum td3 (default), ddpg or sac; path-following derb-ddpg
+    /// (default), ddpg or dqn; formation td3 (default) or ddpg.
     #[arg(long)]
     algo: Option<String>,
+    /// The replay buffer: uniform, per (prioritized), derb (path-following) or per-dcrb
+    /// (prioritized with dynamic capacity); default the task's own (formation: per-dcrb).
+    #[arg(long)]
+    buffer: Option<String>,
     /// Environment steps in total (sets train.total_steps).
     #[arg(long)]
     steps: Option<u64>,
@@ -142,7 +148,8 @@ struct TrainArgs {
     /// Override one setting, e.g. --set train.batch_size=64 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
-    /// Named hyperparameters: zoo (RL Zoo's, the default) or thesis (3 x 32, batch 20).
+    /// Named hyperparameters: zoo (RL Zoo's, the default for pendulum) or thesis (3 x 32,
+    /// batch 20; the only preset of the thesis's tasks).
     #[arg(long)]
     preset: Option<String>,
     /// The run directory (default runs/<task>__<algo>__<seed>__<UTC time>).
@@ -152,7 +159,7 @@ struct TrainArgs {
     #[arg(long)]
     force: bool,
     /// Continue the run in DIR from its newest checkpoint.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["task", "algo", "steps", "episodes", "seed", "config", "sets", "preset", "out", "force"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["task", "algo", "buffer", "steps", "episodes", "seed", "config", "sets", "preset", "out", "force"])]
     resume: Option<PathBuf>,
     /// No progress output.
     #[arg(long, short)]
@@ -176,7 +183,15 @@ struct EvalArgs {
     /// Seed of the first episode (episode i uses seed + i).
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Print a JSON object (mean_return, std_return, episodes, returns, seed).
+    /// The task's evaluation scenario (path-following: training, curve, complex;
+    /// formation: curriculum, case-1, case-2, case-3, scenario-1, scenario-2).
+    #[arg(long)]
+    scenario: Option<String>,
+    /// Write every step of the first episode (the task's info scalars) to this CSV.
+    #[arg(long, value_name = "FILE")]
+    trace: Option<PathBuf>,
+    /// Print a JSON object (mean_return, std_return, episodes, returns, seed, scenario,
+    /// success_rate, metrics).
     #[arg(long)]
     json: bool,
 }
@@ -203,14 +218,37 @@ struct PlanArgs {
 
 #[derive(Debug, Args)]
 struct ReproduceArgs {
-    /// What to reproduce: table-3.3 (path lengths of both planners on the built-in scenarios).
+    /// What to reproduce: table-3.3 (path lengths of both planners on the built-in
+    /// scenarios), fig-4.4 (DQN vs DDPG vs DERB-DDPG path following, Figs. 4.4-4.8) or
+    /// table-4.1 (formation: the curriculum, the buffer ablation, scenarios 1 and 2).
     what: String,
-    /// Training episodes per phase (default 30,000, the thesis's).
+    /// Training episodes per phase (table-3.3, default 30,000), per run (fig-4.4, default
+    /// 2,000) or per curriculum case (table-4.1, default 2,000), the thesis's.
     #[arg(long)]
     episodes: Option<u64>,
-    /// Seed of the training runs.
+    /// Seed of the training runs (table-3.3).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Seeds of every algorithm or variant (fig-4.4, default 0..5; table-4.1, default
+    /// 0..3): a range A..B (B excluded) or a list 0,3,7.
+    #[arg(long)]
+    seeds: Option<String>,
+    /// table-4.1: curriculum cases to train, 1 to 3 (default 3, the thesis's).
+    #[arg(long, default_value_t = 3)]
+    cases: u64,
+    /// table-4.1: the variants, algo:buffer pairs (default all: td3:per-dcrb, td3:per,
+    /// td3:uniform, ddpg:uniform).
+    #[arg(long)]
+    variants: Option<String>,
+    /// Override a setting of every run, e.g. --set train.batch_size=64 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Where the runs, CSVs and PNGs go (default runs/<what>).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Runs trained at once (default: one per core).
+    #[arg(long)]
+    jobs: Option<usize>,
     /// Print JSON rows.
     #[arg(long)]
     json: bool,
@@ -304,7 +342,10 @@ fn train_command(args: TrainArgs) -> anyhow::Result<()> {
                 seed: args.seed,
                 steps: args.steps,
                 episodes: args.episodes,
-                sets: args.sets,
+                sets: match &args.buffer {
+                    Some(kind) => std::iter::once(uav_cli::config::buffer_set(kind)?).chain(args.sets).collect(),
+                    None => args.sets,
+                },
             };
             let opts = TrainOptions { out: args.out, force: args.force, progress: !args.quiet };
             run::train_new(args.task.as_deref().unwrap_or_default(), &overrides, &opts)?
@@ -349,18 +390,27 @@ fn eval_command(args: EvalArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let run_dir = PathBuf::from(&args.target[0]);
-    let s = run::eval(&run_dir, args.episodes, args.seed)?;
+    let opts =
+        run::EvalOptions { episodes: args.episodes, seed: args.seed, scenario: args.scenario, trace: args.trace };
+    let s = run::eval_with(&run_dir, &opts)?;
     if args.json {
         println!("{}", serde_json::to_string(&s)?);
     } else {
         println!(
-            "mean return {:.2} ± {:.2} over {} episodes (seeds {}..{})",
+            "mean return {:.2} ± {:.2} over {} episodes (seeds {}..{}){}",
             s.mean_return,
             s.std_return,
             s.episodes,
             s.seed,
-            s.seed + s.episodes as u64
+            s.seed + s.episodes as u64,
+            s.scenario.as_ref().map(|n| format!(", scenario {n}")).unwrap_or_default()
         );
+        if let Some(rate) = s.success_rate {
+            println!("success rate {:.1} %", 100.0 * rate);
+        }
+        for (name, mean, worst) in &s.metrics {
+            println!("{name}: mean {mean:.3}, largest {worst:.3}");
+        }
     }
     Ok(())
 }
@@ -385,10 +435,75 @@ fn plan_command(args: PlanArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `A..B` (B excluded) or `a,b,c`.
+fn parse_seeds(text: &str) -> Result<Vec<u64>, uav_cli::error::UsageError> {
+    let bad = || {
+        uav_cli::error::UsageError::new(format!(
+            "invalid value '{text}' for '--seeds' (accepted: a range A..B with A < B, or a list like 0,3,7)"
+        ))
+    };
+    if let Some((a, b)) = text.split_once("..") {
+        let (a, b): (u64, u64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+        if a >= b {
+            return Err(bad());
+        }
+        return Ok((a..b).collect());
+    }
+    text.split(',').map(|s| s.trim().parse().map_err(|_| bad())).collect()
+}
+
 fn reproduce_command(args: ReproduceArgs) -> anyhow::Result<()> {
+    let jobs = args.jobs.unwrap_or_else(uav_cli::parallel::default_jobs);
+    if jobs == 0 {
+        return Err(
+            uav_cli::error::UsageError::new("invalid value '0' for '--jobs' (accepted: an integer >= 1)").into()
+        );
+    }
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(&args.what));
+    if args.what == "table-4.1" {
+        let opts = uav_cli::formation::Options {
+            seeds: parse_seeds(args.seeds.as_deref().unwrap_or("0..3"))?,
+            episodes_per_case: args.episodes.unwrap_or(2_000),
+            cases: args.cases,
+            variants: uav_cli::formation::parse_variants(
+                args.variants.as_deref().unwrap_or("td3:per-dcrb,td3:per,td3:uniform,ddpg:uniform"),
+            )?,
+            out,
+            jobs,
+            progress: true,
+            sets: args.sets,
+        };
+        let report = uav_cli::formation::reproduce_table_4_1(&opts)?;
+        if args.json {
+            println!("{}", serde_json::to_string(&report)?);
+        } else {
+            print!("{}", uav_cli::formation::format_report(&report));
+        }
+        return Ok(());
+    }
+    if args.variants.is_some() || !args.sets.is_empty() || args.cases != 3 {
+        return Err(uav_cli::error::UsageError::new("--variants, --set and --cases apply only to table-4.1").into());
+    }
+    if args.what == "fig-4.4" {
+        let opts = uav_cli::path_following::Options {
+            seeds: parse_seeds(args.seeds.as_deref().unwrap_or("0..5"))?,
+            episodes: args.episodes.unwrap_or(2_000),
+            out,
+            jobs,
+            eval_episodes: 10,
+            progress: true,
+        };
+        let report = uav_cli::path_following::reproduce_fig_4_4(&opts)?;
+        if args.json {
+            println!("{}", serde_json::to_string(&report)?);
+        } else {
+            print!("{}", uav_cli::path_following::format_report(&report, opts.episodes));
+        }
+        return Ok(());
+    }
     if args.what != "table-3.3" {
         return Err(uav_cli::error::UsageError::new(format!(
-            "invalid value '{}' for what to reproduce (accepted: table-3.3)",
+            "invalid value '{}' for what to reproduce (accepted: table-3.3, fig-4.4, table-4.1)",
             args.what
         ))
         .into());

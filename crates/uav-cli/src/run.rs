@@ -24,11 +24,14 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use uav_rl::Env;
 use uav_rl::agent::Agent;
-use uav_rl::algo::{Ddpg, Sac, Td3};
+use uav_rl::algo::{Ddpg, Dqn, Sac, Td3};
 use uav_rl::checkpoint;
 use uav_rl::policy::{POLICY_FORMAT_VERSION, Policy, PolicyMeta, save_policy};
-use uav_rl::tasks::Pendulum;
+use uav_rl::tasks::formation::FormationScenario;
+use uav_rl::tasks::path_following::Scenario;
+use uav_rl::tasks::{FormationEnv, PathFollowing, Pendulum};
 use uav_rl::trainer::{self, EpisodeRecord, EvalRecord, TrainObserver, TrainState};
+use uav_rl::{ResetOptions, Space};
 
 use crate::config::{self, Overrides, RunConfig};
 use crate::error::UsageError;
@@ -41,12 +44,66 @@ fn loop_rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15)
 }
 
-fn make_agent(c: &RunConfig, obs_dim: usize, act_dim: usize, rng: &mut ChaCha8Rng) -> Agent {
-    match c.algo.as_str() {
+fn make_agent(c: &RunConfig, env: &impl Env, rng: &mut ChaCha8Rng) -> Result<Agent> {
+    let (obs_dim, act_dim, _) = trainer::agent_dims(env)?;
+    Ok(match c.algo.as_str() {
         "td3" => Agent::Td3(Box::new(Td3::new(c.td3.clone().expect("validated"), obs_dim, act_dim, rng))),
         "sac" => Agent::Sac(Box::new(Sac::new(c.sac.clone().expect("validated"), obs_dim, act_dim, rng))),
+        "dqn" => {
+            let Space::Discrete { n } = env.action_space() else {
+                return Err(
+                    UsageError::new(format!("algo dqn needs a discrete action space; {} has none", c.task)).into()
+                );
+            };
+            Agent::Dqn(Box::new(Dqn::new(c.dqn.clone().expect("validated"), obs_dim, n, rng)))
+        }
         _ => Agent::Ddpg(Box::new(Ddpg::new(c.ddpg.clone().expect("validated"), obs_dim, act_dim, rng))),
+    })
+}
+
+/// The task's environment as the run's config describes it, with `scenario` (a task's
+/// evaluation scenario name) applied when given.
+fn path_following_env(c: &RunConfig, seed: u64, scenario: Option<&str>) -> Result<PathFollowing> {
+    let mut cfg = c.path_following.clone().unwrap_or_default();
+    if let Some(name) = scenario {
+        cfg.scenario = Scenario::by_name(name).map_err(|e| UsageError::new(format!("--scenario: {e}")))?;
     }
+    Ok(PathFollowing::new(cfg, seed).map_err(|e| UsageError::new(format!("[path_following] {e}")))?)
+}
+
+fn formation_env(c: &RunConfig, seed: u64, scenario: Option<&str>) -> Result<FormationEnv> {
+    let mut cfg = c.formation.clone().unwrap_or_default();
+    if let Some(name) = scenario {
+        cfg.scenario = FormationScenario::by_name(name).map_err(|e| UsageError::new(format!("--scenario: {e}")))?;
+    }
+    Ok(FormationEnv::new(cfg, seed).map_err(|e| UsageError::new(format!("[formation] {e}")))?)
+}
+
+/// Calls `$body` with `$env` bound to the run's environment, whatever its type.
+macro_rules! with_env {
+    ($config:expr, $seed:expr, $scenario:expr, |$env:ident| $body:expr) => {
+        match $config.task.as_str() {
+            "path-following" => {
+                let $env = path_following_env($config, $seed, $scenario)?;
+                $body
+            }
+            "formation" => {
+                let $env = formation_env($config, $seed, $scenario)?;
+                $body
+            }
+            _ => {
+                if let Some(s) = $scenario {
+                    return Err(UsageError::new(format!(
+                        "--scenario '{s}' does not apply to task {} (it has one scenario)",
+                        $config.task
+                    ))
+                    .into());
+                }
+                let $env = Pendulum::new($seed);
+                $body
+            }
+        }
+    };
 }
 
 /// The default run directory name: `<task>__<algo>__<seed>__<YYYYmmddTHHMMSSZ>`.
@@ -103,22 +160,65 @@ pub fn train_new(task: &str, overrides: &Overrides, opts: &TrainOptions) -> Resu
     prepare_dir(&dir, opts.force)?;
     std::fs::write(dir.join("config.toml"), config::to_toml(&config))
         .with_context(|| format!("cannot write {}", dir.join("config.toml").display()))?;
-    // Pendulum is the only task so far (config::TASKS); each new task adds its arm here.
-    let env = Pendulum::new(config.seed);
-    let mut rng = loop_rng(config.seed);
-    let agent = make_agent(&config, env.observation_space().dim(), env.action_space().dim(), &mut rng);
-    let state = TrainState::new(agent, env, &config.train, config.seed, rng)?;
-    run_loop(&dir, &config, state, opts.progress, false)
+    with_env!(&config, config.seed, None::<&str>, |env| {
+        let mut rng = loop_rng(config.seed);
+        let agent = make_agent(&config, &env, &mut rng)?;
+        let state = TrainState::new(agent, env, &config.train, config.seed, rng)
+            .map_err(|e| UsageError::new(format!("{}: {e}", dir.join("config.toml").display())))?;
+        run_loop(&dir, &config, state, opts.progress, false)
+    })
 }
 
 /// Continues the run in `dir` from its newest checkpoint.
 pub fn resume(dir: &Path, progress: bool) -> Result<TrainSummary> {
     let ckpt = latest_checkpoint(dir)?;
     let config = config::load_resolved(&dir.join("config.toml"))?;
-    let state: TrainState<Pendulum> = checkpoint::load(&ckpt).map_err(|e| UsageError::new(e.to_string()))?;
+    match config.task.as_str() {
+        "path-following" => resume_with::<PathFollowing>(dir, &ckpt, &config, progress),
+        "formation" => resume_with::<FormationEnv>(dir, &ckpt, &config, progress),
+        _ => resume_with::<Pendulum>(dir, &ckpt, &config, progress),
+    }
+}
+
+fn resume_with<E: Env + Clone + Serialize + serde::de::DeserializeOwned>(
+    dir: &Path,
+    ckpt: &Path,
+    config: &RunConfig,
+    progress: bool,
+) -> Result<TrainSummary> {
+    let state: TrainState<E> = checkpoint::load(ckpt).map_err(|e| UsageError::new(e.to_string()))?;
     truncate_csv(&dir.join("metrics.csv"), state.episode as usize)?;
     truncate_csv(&dir.join("evaluations.csv"), state.evaluations as usize)?;
-    run_loop(dir, &config, state, progress, true)
+    run_loop(dir, config, state, progress, true)
+}
+
+/// Whether `dir` holds a complete run whose `config.toml` is exactly `config_text` (so a
+/// reproduction can reuse it instead of training again).
+pub fn is_complete_with(dir: &Path, config_text: &str) -> bool {
+    let status = std::fs::read_to_string(dir.join("status.json")).unwrap_or_default();
+    let same = std::fs::read_to_string(dir.join("config.toml")).map(|t| t == config_text).unwrap_or(false);
+    same && status.contains("\"complete\"")
+}
+
+/// The named columns of a run's `metrics.csv`, one vector per name (empty cells and `NaN`
+/// read as NaN).
+pub fn read_metric_columns(dir: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
+    let path = dir.join("metrics.csv");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let cols = names
+        .iter()
+        .map(|n| header.iter().position(|h| h == n).ok_or_else(|| anyhow::anyhow!("{}: no column {n}", path.display())))
+        .collect::<Result<Vec<_>>>()?;
+    let mut out = vec![Vec::new(); names.len()];
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        for (o, &c) in out.iter_mut().zip(&cols) {
+            o.push(f.get(c).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN));
+        }
+    }
+    Ok(out)
 }
 
 fn latest_checkpoint(dir: &Path) -> Result<PathBuf> {
@@ -179,15 +279,20 @@ fn write_status(dir: &Path, status: &str, step: u64) -> Result<()> {
     Ok(())
 }
 
+/// The policy file describes one agent: for a task whose agents share the policy it acts
+/// on one row of the joint observation.
 fn policy_meta(config: &RunConfig, agent: &Agent, env: &impl Env) -> PolicyMeta {
-    let (action_low, action_high) = env.physical_action_bounds();
+    let (mut action_low, mut action_high) = env.physical_action_bounds();
+    let (obs_dim, action_dim, _) = trainer::agent_dims(env).unwrap_or((0, 0, 1));
+    action_low.truncate(action_dim);
+    action_high.truncate(action_dim);
     PolicyMeta {
         format_version: POLICY_FORMAT_VERSION,
         task: config.task.clone(),
         algorithm: config.algo.clone(),
         seed: config.seed,
-        obs_dim: env.observation_space().dim(),
-        action_dim: env.action_space().dim(),
+        obs_dim,
+        action_dim,
         layers: agent.actor().layers().to_vec(),
         head: agent.head(),
         action_low,
@@ -228,9 +333,11 @@ impl<E: Env + Clone + Serialize> TrainObserver<E> for RunObserver<'_> {
             Some(u) => (u.critic_loss.to_string(), u.actor_loss.map(|a| a.to_string()).unwrap_or_default()),
             None => (String::new(), String::new()),
         };
-        writeln!(
+        let success = r.info.success.map(|s| u8::from(s).to_string()).unwrap_or_default();
+        let buffer = r.buffer_figure.map(|v| v.to_string()).unwrap_or_default();
+        write!(
             self.metrics,
-            "{},{},{},{},{},{critic},{actor}",
+            "{},{},{},{},{},{success},{critic},{actor},{buffer}",
             r.episode,
             r.step,
             r.episode_return,
@@ -238,6 +345,10 @@ impl<E: Env + Clone + Serialize> TrainObserver<E> for RunObserver<'_> {
             u8::from(r.terminated)
         )
         .map_err(|e| io(self.dir, e))?;
+        for m in &r.info.metrics {
+            write!(self.metrics, ",{m}").map_err(|e| io(self.dir, e))?;
+        }
+        writeln!(self.metrics).map_err(|e| io(self.dir, e))?;
         self.progress.episode(r);
         Ok(())
     }
@@ -317,7 +428,7 @@ fn run_loop<E: Env + Clone + Serialize>(
         config,
         metrics: open_csv(
             &dir.join("metrics.csv"),
-            &["episode,step,return,length,terminated,success,critic_loss,actor_loss".to_string()]
+            &["episode,step,return,length,terminated,success,critic_loss,actor_loss,buffer".to_string()]
                 .into_iter()
                 .chain(state.env.episode_metric_names().into_iter().map(String::from))
                 .collect::<Vec<_>>()
@@ -440,24 +551,105 @@ pub struct EvalSummary {
     pub returns: Vec<f64>,
     /// The first episode's seed.
     pub seed: u64,
+    /// The scenario, for tasks that have several.
+    pub scenario: Option<String>,
+    /// Share of successful episodes, for tasks that define success.
+    pub success_rate: Option<f64>,
+    /// The task's episode metrics: name, mean over the episodes, worst (largest) episode.
+    pub metrics: Vec<(String, f64, f64)>,
 }
 
-/// Evaluates the policy of the run in `dir` for `episodes` episodes from seed `seed`.
+/// What `uav eval` is asked.
+#[derive(Debug, Clone, Default)]
+pub struct EvalOptions {
+    /// Episodes to run (>= 1).
+    pub episodes: u32,
+    /// Seed of the first episode; episode `i` uses `seed + i`.
+    pub seed: u64,
+    /// The task's evaluation scenario (path-following: training, curve, complex).
+    pub scenario: Option<String>,
+    /// Write every step's info scalars of the first episode to this CSV.
+    pub trace: Option<PathBuf>,
+}
+
+/// Evaluates the policy of the run in `dir` for `episodes` episodes from seed `seed`, on the
+/// task's default scenario.
 pub fn eval(dir: &Path, episodes: u32, seed: u64) -> Result<EvalSummary> {
-    if episodes == 0 {
+    eval_with(dir, &EvalOptions { episodes, seed, ..EvalOptions::default() })
+}
+
+/// Evaluates the policy of the run in `dir` as `opts` asks.
+pub fn eval_with(dir: &Path, opts: &EvalOptions) -> Result<EvalSummary> {
+    if opts.episodes == 0 {
         return Err(UsageError::new("invalid value '0' for '--episodes' (accepted: an integer >= 1)").into());
     }
     let config = config::load_resolved(&dir.join("config.toml"))?;
     let mut policy = Policy::load(dir).map_err(|e| UsageError::new(e.to_string()))?;
-    debug_assert_eq!(config.task, "pendulum");
-    let returns =
-        trainer::evaluate_with(&mut Pendulum::new(seed), episodes, seed, |obs, action| policy.act(obs, action))?;
+    with_env!(&config, opts.seed, opts.scenario.as_deref(), |env| eval_env(env, &mut policy, opts))
+}
+
+fn eval_env(mut env: impl Env, policy: &mut Policy, opts: &EvalOptions) -> Result<EvalSummary> {
+    let k = env.shared_agents().max(1);
+    let mut obs = vec![0.0; env.observation_space().dim()];
+    let mut action = vec![0.0; env.action_space().dim()];
+    let names = env.episode_metric_names();
+    let mut returns = Vec::new();
+    let mut successes = Vec::new();
+    let mut per_metric: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut trace = opts.trace.as_ref().map(|path| (path.clone(), String::new()));
+    for i in 0..opts.episodes {
+        env.reset(Some(opts.seed + u64::from(i)), &ResetOptions::default(), &mut obs)?;
+        let mut total = 0.0;
+        let mut t = 0u64;
+        loop {
+            if let Some((_, text)) = trace.as_mut().filter(|_| i == 0) {
+                if t == 0 {
+                    let header: Vec<&str> = env.info().iter().map(|(n, _)| *n).collect();
+                    text.push_str(&format!("step,{}\n", header.join(",")));
+                }
+                let row: Vec<String> = env.info().iter().map(|(_, v)| v.to_string()).collect();
+                text.push_str(&format!("{t},{}\n", row.join(",")));
+            }
+            trainer::act_rows(k, &obs, &mut action, |o, a| policy.act(o, a));
+            let out = env.step(&action, &mut obs);
+            total += out.reward;
+            t += 1;
+            if out.done() {
+                break;
+            }
+        }
+        returns.push(total);
+        let info = env.episode_info();
+        if let Some(s) = info.success {
+            successes.push(s);
+        }
+        for (m, v) in per_metric.iter_mut().zip(info.metrics) {
+            m.push(v);
+        }
+    }
+    if let Some((path, text)) = trace {
+        uav_rl::policy::write_atomic(&path, text.as_bytes())?;
+    }
     let rec = EvalRecord { step: 0, returns };
     Ok(EvalSummary {
         mean_return: rec.mean(),
         std_return: rec.std(),
         episodes: rec.returns.len(),
         returns: rec.returns,
-        seed,
+        seed: opts.seed,
+        scenario: opts.scenario.clone(),
+        success_rate: (!successes.is_empty())
+            .then(|| successes.iter().filter(|&&s| s).count() as f64 / successes.len() as f64),
+        metrics: names
+            .iter()
+            .zip(&per_metric)
+            .map(|(n, v)| {
+                (
+                    n.to_string(),
+                    v.iter().sum::<f64>() / v.len().max(1) as f64,
+                    v.iter().copied().fold(f64::MIN, f64::max),
+                )
+            })
+            .collect(),
     })
 }

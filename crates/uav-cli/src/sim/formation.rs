@@ -10,9 +10,10 @@
 use nalgebra::Vector3;
 use uav_dynamics::frames::rotation_body_to_earth;
 use uav_dynamics::models::formation::{
-    FOLLOWERS, FollowerConfig, FollowerModel, FollowerState, Formation, FormationConfig, RelativeState,
+    FOLLOWERS, FollowerConfig, FollowerModel, Formation, FormationConfig, RelativeState,
 };
 use uav_dynamics::trajectories::{LeaderTrajectory, Trajectory};
+use uav_rl::tasks::formation::table_followers;
 
 use super::{SimError, SimRequest, Trace, duration_or};
 
@@ -32,25 +33,6 @@ const KP: f64 = 0.25;
 const KD: f64 = 1.0;
 /// The last fraction of the run over which the steady-state error is averaged.
 const STEADY_FRACTION: f64 = 0.25;
-
-/// Table 4.2: position (x, y) (m), speed (m/s), heading (rad) of Followers 1 to 4.
-const TABLE_4_2: [([f64; 2], f64, f64); FOLLOWERS] =
-    [([0.0, 2.0], 10.0, 1.0), ([1.0, 1.0], 8.0, 1.4), ([-2.0, 2.0], 12.0, 1.1), ([1.0, 0.0], 9.0, 0.9)];
-/// Table 4.3: position (x, y, z) (m) and speed (m/s) of Followers 1 to 4; attitudes are 0.
-const TABLE_4_3: [([f64; 3], f64); FOLLOWERS] =
-    [([-2.0, 98.0, -1.0], 20.0), ([6.0, 96.0, 1.0], 18.0), ([-4.0, 95.0, 0.0], 23.0), ([12.0, 95.0, -2.0], 22.0)];
-
-fn initial_followers(three_d: bool) -> [FollowerState; FOLLOWERS] {
-    std::array::from_fn(|i| {
-        if three_d {
-            let (p, v) = TABLE_4_3[i];
-            FollowerModel::state(Vector3::from(p), v, 0.0, 0.0)
-        } else {
-            let (p, v, psi) = TABLE_4_2[i];
-            FollowerModel::state(Vector3::new(p[0], p[1], 0.0), v, psi, 0.0)
-        }
-    })
-}
 
 fn columns() -> Vec<String> {
     let mut c: Vec<String> =
@@ -73,7 +55,7 @@ pub fn run(req: &SimRequest) -> Result<Trace, SimError> {
     let three_d = matches!(req.scenario.as_str(), "random-3d" | "growing-circle");
     let model = FollowerModel::new(FollowerConfig::default())?;
     let formation = Formation::new(FormationConfig::default())?;
-    let mut followers = initial_followers(three_d);
+    let mut followers = table_followers(three_d);
 
     let names = columns();
     let mut trace = Trace { columns: names, rows: Vec::new(), summary: Vec::new() };

@@ -1,0 +1,514 @@
+//! `uav reproduce table-4.1`: section 4.2's formation control, trained through the curriculum
+//! of three cases, with the buffer ablation (uniform, prioritized, prioritized with dynamic
+//! capacity) and DDPG beside TD3, over several seeds; then scenarios 1 and 2 (Tables 4.2
+//! and 4.3) flown by every trained policy.
+//!
+//! Runs live in `OUT/runs/<algo>-<buffer>__<seed>/` and are ordinary `uav train formation`
+//! runs, trained in parallel and reused when already complete with the same config.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Result;
+use serde::Serialize;
+
+use crate::config::{self, Overrides};
+use crate::error::UsageError;
+use crate::plot::{self, Panel, Series};
+use crate::run::{self, EvalOptions, TrainOptions};
+
+/// The variants compared: (algorithm, buffer). The first is the thesis's method.
+pub const VARIANTS: [(&str, &str); 4] = [("td3", "per-dcrb"), ("td3", "per"), ("td3", "uniform"), ("ddpg", "uniform")];
+
+/// Table 4.1's recent (last 200 episodes) success rates (%) at every 200 episodes of each
+/// case.
+pub const THESIS_RECENT: [[f64; 10]; 3] = [
+    [32.0, 42.5, 61.0, 78.0, 71.0, 98.0, 97.0, 92.0, 96.5, 97.5],
+    [71.0, 76.5, 89.5, 96.5, 94.0, 97.0, 100.0, 98.0, 98.5, 98.0],
+    [79.5, 86.5, 90.5, 95.0, 94.5, 98.0, 98.0, 96.0, 96.5, 97.5],
+];
+/// Table 4.1's total success rates (%) over each case so far.
+pub const THESIS_TOTAL: [[f64; 10]; 3] = [
+    [32.0, 37.3, 45.2, 53.4, 56.9, 63.8, 68.5, 71.4, 74.2, 76.6],
+    [71.0, 73.8, 79.0, 83.4, 85.5, 87.4, 89.2, 90.3, 91.2, 91.6],
+    [79.5, 83.0, 85.5, 87.9, 89.2, 90.5, 91.6, 92.1, 92.6, 93.1],
+];
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Seeds per variant.
+    pub seeds: Vec<u64>,
+    /// Episodes of each curriculum case (the thesis's 2,000).
+    pub episodes_per_case: u64,
+    /// Curriculum cases to train, 1 to 3 (3: the thesis's whole curriculum; 1: case 1 only,
+    /// a cheaper ablation).
+    pub cases: u64,
+    /// The variants, as `algo:buffer` pairs from [`VARIANTS`].
+    pub variants: Vec<(String, String)>,
+    /// Where the runs, CSVs and PNGs go.
+    pub out: PathBuf,
+    /// Runs trained at once.
+    pub jobs: usize,
+    /// Print a line as each run finishes.
+    pub progress: bool,
+    /// `--set` overrides applied to every run.
+    pub sets: Vec<String>,
+}
+
+/// One scenario flown by one policy.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScenarioFigures {
+    /// Seconds until every follower was within 2 m of its slot (NaN: never).
+    pub time_to_formation_s: f64,
+    /// Mean distance to the slot over the last quarter, per follower (m).
+    pub steady_error_m: [f64; 4],
+    /// Mean |a| per follower and step (m/s²).
+    pub mean_accel_mps2: f64,
+    /// Whether no follower strayed and each kept its steady error within bounds.
+    pub success: bool,
+}
+
+/// One run's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunFigures {
+    /// Algorithm.
+    pub algo: String,
+    /// Buffer.
+    pub buffer: String,
+    /// Seed.
+    pub seed: u64,
+    /// The run directory.
+    pub run_dir: PathBuf,
+    /// Per case, per 200 episodes: (total, recent) success rate in [0, 1].
+    pub table: Vec<Vec<(f64, f64)>>,
+    /// Wall time (s; 0 when reused) and environment steps.
+    pub wall_s: f64,
+    /// Environment steps.
+    pub steps: u64,
+    /// Scenario 1 (Table 4.2, sine leader).
+    pub scenario_1: ScenarioFigures,
+    /// Scenario 2 (Table 4.3, growing circle).
+    pub scenario_2: ScenarioFigures,
+    #[serde(skip)]
+    success: Vec<f64>,
+}
+
+/// The whole comparison.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Every run.
+    pub runs: Vec<RunFigures>,
+    /// Episodes per case.
+    pub episodes_per_case: u64,
+    /// Cases trained.
+    pub cases: u64,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Parses `algo:buffer` pairs, accepting only [`VARIANTS`].
+pub fn parse_variants(text: &str) -> Result<Vec<(String, String)>, UsageError> {
+    text.split(',')
+        .map(|v| {
+            let v = v.trim();
+            VARIANTS
+                .iter()
+                .find(|(a, b)| format!("{a}:{b}") == v)
+                .map(|(a, b)| (a.to_string(), b.to_string()))
+                .ok_or_else(|| {
+                    UsageError::new(format!(
+                        "invalid variant '{v}' for '--variants' (accepted: {})",
+                        VARIANTS.iter().map(|(a, b)| format!("{a}:{b}")).collect::<Vec<_>>().join(", ")
+                    ))
+                })
+        })
+        .collect()
+}
+
+/// The table of one case: per 200 episodes, the total and recent success rates.
+fn case_table(success: &[f64], per_case: u64, case: usize) -> Vec<(f64, f64)> {
+    let start = case * per_case as usize;
+    let end = (start + per_case as usize).min(success.len());
+    if start >= end {
+        return Vec::new();
+    }
+    let s = &success[start..end];
+    (200..=s.len())
+        .step_by(200)
+        .map(|n| {
+            let total = s[..n].iter().sum::<f64>() / n as f64;
+            let recent = s[n - 200..n].iter().sum::<f64>() / 200.0;
+            (total, recent)
+        })
+        .collect()
+}
+
+fn scenario(dir: &Path, name: &str) -> Result<ScenarioFigures> {
+    let s = run::eval_with(
+        dir,
+        &EvalOptions {
+            episodes: 1,
+            seed: 0,
+            scenario: Some(name.into()),
+            trace: Some(dir.join(format!("trace-{name}.csv"))),
+        },
+    )?;
+    let m = |n: &str| s.metrics.iter().find(|(k, _, _)| k == n).map(|(_, mean, _)| *mean).unwrap_or(f64::NAN);
+    Ok(ScenarioFigures {
+        time_to_formation_s: m("time_to_formation_s"),
+        steady_error_m: [
+            m("f1_steady_error_m"),
+            m("f2_steady_error_m"),
+            m("f3_steady_error_m"),
+            m("f4_steady_error_m"),
+        ],
+        mean_accel_mps2: m("mean_accel_mps2"),
+        success: s.success_rate == Some(1.0),
+    })
+}
+
+/// Trains (or reuses) every run, flies both scenarios and writes the report files.
+pub fn reproduce_table_4_1(opts: &Options) -> Result<Report> {
+    if opts.seeds.is_empty() {
+        return Err(UsageError::new("--seeds: give at least one seed, e.g. --seeds 0..3").into());
+    }
+    if opts.episodes_per_case < 200 {
+        return Err(UsageError::new(format!(
+            "invalid value '{}' for '--episodes' (accepted: an integer >= 200, the table's step)",
+            opts.episodes_per_case
+        ))
+        .into());
+    }
+    if !(1..=3).contains(&opts.cases) {
+        return Err(
+            UsageError::new(format!("invalid value '{}' for '--cases' (accepted: 1, 2 or 3)", opts.cases)).into()
+        );
+    }
+    std::fs::create_dir_all(opts.out.join("runs"))
+        .map_err(|e| UsageError::new(format!("cannot create '{}': {e}", opts.out.display())))?;
+    let jobs: Vec<(&str, &str, u64)> =
+        opts.variants.iter().flat_map(|(a, b)| opts.seeds.iter().map(move |s| (a.as_str(), b.as_str(), *s))).collect();
+    let overrides = |algo: &str, buffer: &str, seed: u64| -> Result<Overrides> {
+        let mut sets =
+            vec![config::buffer_set(buffer)?, format!("formation.episodes_per_case={}", opts.episodes_per_case)];
+        sets.extend(opts.sets.iter().cloned());
+        Ok(Overrides {
+            algo: Some(algo.into()),
+            seed: Some(seed),
+            episodes: Some(opts.cases * opts.episodes_per_case),
+            sets,
+            ..Overrides::default()
+        })
+    };
+    // Resolve every config first, so a bad --set fails before any training.
+    for &(a, b, s) in &jobs {
+        config::resolve("formation", &overrides(a, b, s)?)?;
+    }
+    let t0 = Instant::now();
+    let results = crate::parallel::run(
+        &jobs,
+        opts.jobs,
+        |_, &(algo, buffer, seed)| -> Result<(PathBuf, f64, u64)> {
+            let o = overrides(algo, buffer, seed)?;
+            let dir = opts.out.join("runs").join(format!("{algo}-{buffer}__{seed}"));
+            if run::is_complete_with(&dir, &config::to_toml(&config::resolve("formation", &o)?)) {
+                return Ok((dir, 0.0, 0));
+            }
+            let s = run::train_new("formation", &o, &TrainOptions { out: Some(dir), force: true, progress: false })?;
+            Ok((s.run_dir, s.wall_s, s.steps))
+        },
+        |i, r| {
+            if opts.progress {
+                let (algo, buffer, seed) = jobs[i];
+                match r {
+                    Ok((_, wall, steps)) if *wall > 0.0 => eprintln!(
+                        "[{:>6.0} s] {algo} + {buffer} seed {seed}: {} episodes, {steps} steps in {wall:.1} s ({:.0} steps/s)",
+                        t0.elapsed().as_secs_f64(),
+                        opts.cases * opts.episodes_per_case,
+                        *steps as f64 / wall
+                    ),
+                    Ok(_) => eprintln!("{algo} + {buffer} seed {seed}: complete run reused"),
+                    Err(e) => eprintln!("{algo} + {buffer} seed {seed}: failed: {e:#}"),
+                }
+            }
+        },
+    );
+    let mut runs = Vec::new();
+    for (&(algo, buffer, seed), r) in jobs.iter().zip(results) {
+        let (dir, wall_s, steps) = r?;
+        let success = run::read_metric_columns(&dir, &["success"])?.remove(0);
+        runs.push(RunFigures {
+            algo: algo.into(),
+            buffer: buffer.into(),
+            seed,
+            table: (0..3).map(|c| case_table(&success, opts.episodes_per_case, c)).collect(),
+            wall_s,
+            steps,
+            scenario_1: scenario(&dir, "scenario-1")?,
+            scenario_2: scenario(&dir, "scenario-2")?,
+            run_dir: dir,
+            success,
+        });
+    }
+    let files = write_files(&opts.out, &runs)?;
+    Ok(Report { runs, episodes_per_case: opts.episodes_per_case, cases: opts.cases, files })
+}
+
+fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    let mut csv = String::from("algo,buffer,seed,case,episodes,total_success,recent_success\n");
+    for r in runs {
+        for (c, rows) in r.table.iter().enumerate() {
+            for (k, (total, recent)) in rows.iter().enumerate() {
+                let _ =
+                    writeln!(csv, "{},{},{},{},{},{total},{recent}", r.algo, r.buffer, r.seed, c + 1, 200 * (k + 1));
+            }
+        }
+    }
+    let path = out.join("table-4.1.csv");
+    uav_rl::policy::write_atomic(&path, csv.as_bytes())?;
+    files.push(path);
+
+    // Fig. 4.11 analogue: recent (window 200) success across the curriculum, per variant.
+    let mut panel = Panel {
+        title: "Fig. 4.11: recent success rate (last 200 episodes) through cases 1-3".into(),
+        x_label: "episode".into(),
+        y_label: "success rate".into(),
+        ..Default::default()
+    };
+    let mut variants: Vec<(String, String)> = Vec::new();
+    for r in runs {
+        if !variants.contains(&(r.algo.clone(), r.buffer.clone())) {
+            variants.push((r.algo.clone(), r.buffer.clone()));
+        }
+    }
+    for (algo, buffer) in &variants {
+        let mine: Vec<&RunFigures> = runs.iter().filter(|r| &r.algo == algo && &r.buffer == buffer).collect();
+        let curves: Vec<Vec<f64>> = mine.iter().map(|r| plot::moving_average(&r.success, 200)).collect();
+        let n = curves.iter().map(Vec::len).min().unwrap_or(0);
+        let col = |i: usize| curves.iter().map(|c| c[i]).collect::<Vec<_>>();
+        panel.series.push(Series {
+            label: format!("{algo} + {buffer} ({} seeds)", mine.len()),
+            points: (0..n).map(|i| (i as f64 + 1.0, col(i).iter().sum::<f64>() / mine.len() as f64)).collect(),
+            band: Some((
+                (0..n).map(|i| col(i).into_iter().fold(f64::INFINITY, f64::min)).collect(),
+                (0..n).map(|i| col(i).into_iter().fold(f64::NEG_INFINITY, f64::max)).collect(),
+            )),
+        });
+    }
+    let path = out.join("fig-4.11.png");
+    plot::write_png(&path, &[panel], 1, 1200, 500)?;
+    files.push(path);
+
+    // Figs. 4.12/4.14 and 4.17/4.19 analogues for the first run of the thesis's variant.
+    if let Some(r) = runs.first() {
+        let mut panels = Vec::new();
+        for (name, title) in [("scenario-1", "scenario 1 (Table 4.2)"), ("scenario-2", "scenario 2 (Table 4.3)")] {
+            let trace = r.run_dir.join(format!("trace-{name}.csv"));
+            let cols = read_trace(&trace)?;
+            let get = |n: &str| cols.iter().find(|(k, _)| k == n).map(|(_, v)| v.clone()).unwrap_or_default();
+            let mut top = Panel {
+                title: format!("{title}: top view, {} + {}", r.algo, r.buffer),
+                x_label: "y east (m)".into(),
+                y_label: "x north (m)".into(),
+                equal_axes: true,
+                ..Default::default()
+            };
+            let leader: Vec<(f64, f64)> = get("leader_y_m").into_iter().zip(get("leader_x_m")).collect();
+            top.series.push(Series { label: "leader".into(), points: leader, band: None });
+            let mut err = Panel {
+                title: format!("{title}: distance to slot"),
+                x_label: "t (s)".into(),
+                y_label: "m".into(),
+                ..Default::default()
+            };
+            let t = get("t_s");
+            for f in 1..=4 {
+                let xy: Vec<(f64, f64)> =
+                    get(&format!("f{f}_y_m")).into_iter().zip(get(&format!("f{f}_x_m"))).collect();
+                top.series.push(Series { label: format!("follower {f}"), points: xy, band: None });
+                let e: Vec<(f64, f64)> = t.iter().copied().zip(get(&format!("f{f}_err_m"))).collect();
+                err.series.push(Series { label: format!("follower {f}"), points: e, band: None });
+            }
+            panels.push(top);
+            panels.push(err);
+        }
+        let path = out.join("scenarios.png");
+        plot::write_png(&path, &panels, 2, 1400, 1200)?;
+        files.push(path);
+    }
+    let path = out.join("summary.json");
+    uav_rl::policy::write_atomic(&path, serde_json::to_string_pretty(runs)?.as_bytes())?;
+    files.push(path);
+    Ok(files)
+}
+
+fn read_trace(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
+    let text = std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let mut cols: Vec<(String, Vec<f64>)> =
+        lines.next().unwrap_or_default().split(',').map(|h| (h.to_string(), Vec::new())).collect();
+    for l in lines {
+        for (c, v) in cols.iter_mut().zip(l.split(',')) {
+            c.1.push(v.parse().unwrap_or(f64::NAN));
+        }
+    }
+    Ok(cols)
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    s / n.max(1) as f64
+}
+
+fn spread(v: &[f64]) -> String {
+    if v.is_empty() {
+        return "-".into();
+    }
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    format!("{:.1}% [{:.1}, {:.1}]", 100.0 * mean(v.iter().copied()), 100.0 * lo, 100.0 * hi)
+}
+
+/// The report as text: Table 4.1 beside the thesis's, the ablation and the scenarios.
+pub fn format_report(r: &Report) -> String {
+    let mut s = String::new();
+    let first = r.runs.first().map(|x| (x.algo.clone(), x.buffer.clone())).unwrap_or_default();
+    let main: Vec<&RunFigures> = r.runs.iter().filter(|x| (x.algo.clone(), x.buffer.clone()) == first).collect();
+    let _ = writeln!(
+        s,
+        "Table 4.1: success rates during training, {} + {} ({} seeds, mean [min, max]); thesis beside",
+        first.0,
+        first.1,
+        main.len()
+    );
+    let _ = writeln!(
+        s,
+        "{:>6} {:>8} {:>14} {:>26} {:>15} {:>26}",
+        "case", "episodes", "thesis total", "ours total", "thesis recent", "ours recent"
+    );
+    for case in 0..r.cases as usize {
+        let rows = main.iter().map(|x| x.table[case].len()).min().unwrap_or(0);
+        for k in 0..rows {
+            let tot: Vec<f64> = main.iter().map(|x| x.table[case][k].0).collect();
+            let rec: Vec<f64> = main.iter().map(|x| x.table[case][k].1).collect();
+            let thesis = |t: &[[f64; 10]; 3]| {
+                if r.episodes_per_case == 2_000 { format!("{:.1}%", t[case][k]) } else { "-".into() }
+            };
+            let _ = writeln!(
+                s,
+                "{:>6} {:>8} {:>14} {:>26} {:>15} {:>26}",
+                case + 1,
+                200 * (k + 1),
+                thesis(&THESIS_TOTAL),
+                spread(&tot),
+                thesis(&THESIS_RECENT),
+                spread(&rec)
+            );
+        }
+    }
+    let _ =
+        writeln!(s, "\nBuffer ablation: recent success at the end of each case trained, and the two test scenarios");
+    let _ = writeln!(
+        s,
+        "{:>18} {:>6} {:>22} {:>22} {:>22} {:>34} {:>34}",
+        "variant",
+        "seeds",
+        "case 1 recent",
+        "case 2 recent",
+        "case 3 recent",
+        "scen. 1: formed s / steady m / |a|",
+        "scen. 2: formed s / steady m / |a|"
+    );
+    let mut seen: Vec<(String, String)> = Vec::new();
+    for x in &r.runs {
+        let key = (x.algo.clone(), x.buffer.clone());
+        if seen.contains(&key) {
+            continue;
+        }
+        seen.push(key.clone());
+        let mine: Vec<&RunFigures> = r.runs.iter().filter(|y| (y.algo.clone(), y.buffer.clone()) == key).collect();
+        let last = |c: usize| -> Vec<f64> { mine.iter().filter_map(|y| y.table[c].last().map(|t| t.1)).collect() };
+        let scen = |f: &dyn Fn(&RunFigures) -> &ScenarioFigures| {
+            let formed: Vec<f64> = mine.iter().map(|y| f(y).time_to_formation_s).collect();
+            let never = formed.iter().filter(|t| t.is_nan()).count();
+            let formed_mean = mean(formed.iter().copied().filter(|t| !t.is_nan()));
+            format!(
+                "{:>6} / {:>5.2} / {:>4.2}",
+                if never == formed.len() {
+                    "never".to_string()
+                } else if never > 0 {
+                    format!("{formed_mean:.1}*")
+                } else {
+                    format!("{formed_mean:.1}")
+                },
+                mean(mine.iter().map(|y| mean(f(y).steady_error_m.iter().copied()))),
+                mean(mine.iter().map(|y| f(y).mean_accel_mps2)),
+            )
+        };
+        let _ = writeln!(
+            s,
+            "{:>18} {:>6} {:>22} {:>22} {:>22} {:>34} {:>34}",
+            format!("{} + {}", key.0, key.1),
+            mine.len(),
+            spread(&last(0)),
+            spread(&last(1)),
+            spread(&last(2)),
+            scen(&|y| &y.scenario_1),
+            scen(&|y| &y.scenario_2),
+        );
+    }
+    let _ = writeln!(s, "(* some seeds never formed: the mean is over those that did)");
+    let _ = writeln!(s, "\nSteady-state error per follower (m), first seed of each variant:");
+    for key in &seen {
+        if let Some(y) = r.runs.iter().find(|y| (y.algo.clone(), y.buffer.clone()) == *key) {
+            let f = |e: &[f64; 4]| e.iter().map(|v| format!("{v:.2}")).collect::<Vec<_>>().join(" ");
+            let _ = writeln!(
+                s,
+                "{:>18}: scenario 1 [{}], scenario 2 [{}]",
+                format!("{} + {}", key.0, key.1),
+                f(&y.scenario_1.steady_error_m),
+                f(&y.scenario_2.steady_error_m)
+            );
+        }
+    }
+    let trained: Vec<&RunFigures> = r.runs.iter().filter(|x| x.wall_s > 0.0).collect();
+    if !trained.is_empty() {
+        let wall = mean(trained.iter().map(|x| x.wall_s));
+        let rate = mean(trained.iter().map(|x| x.steps as f64 / x.wall_s));
+        let _ = writeln!(
+            s,
+            "mean training wall time {wall:.1} s per run ({} episodes), {rate:.0} env steps/s per run",
+            r.cases * r.episodes_per_case
+        );
+    }
+    for f in &r.files {
+        let _ = writeln!(s, "wrote {}", f.display());
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn case_tables_count_total_and_recent() {
+        let mut s = vec![0.0; 200];
+        s.extend(vec![1.0; 200]);
+        s.extend(vec![1.0; 400]);
+        let t = case_table(&s, 400, 0);
+        assert_eq!(t, vec![(0.0, 0.0), (0.5, 1.0)]);
+        assert_eq!(case_table(&s, 400, 1), vec![(1.0, 1.0), (1.0, 1.0)]);
+        assert!(case_table(&s, 400, 2).is_empty());
+    }
+
+    #[test]
+    fn variants_parse_and_reject() {
+        assert_eq!(parse_variants("td3:per,ddpg:uniform").unwrap().len(), 2);
+        let e = parse_variants("td3:derb").unwrap_err().to_string();
+        assert!(e.contains("td3:per-dcrb"), "{e}");
+    }
+}

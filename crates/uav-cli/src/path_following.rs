@@ -1,0 +1,394 @@
+//! `uav reproduce fig-4.4`: section 4.1's comparison of DQN, DDPG and DERB-DDPG on path
+//! following, over several seeds, beside the thesis's figures.
+//!
+//! Every (algorithm, seed) pair is an ordinary `uav train path-following` run in
+//! `OUT/runs/<algo>__<seed>/`, trained in parallel, one per core. A run already complete with
+//! the same config is reused, so an interrupted reproduction resumes where it stopped.
+//! From the runs' `metrics.csv` it draws the curves of Figs. 4.4-4.6 (success rate,
+//! accumulated reward, mean cross-track error, each over a moving window of 10 episodes,
+//! mean and spread across seeds), and it flies every trained policy on the two evaluation
+//! paths (like Figs. 4.7 and 4.8).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+
+use crate::config::{self, Overrides};
+use crate::error::UsageError;
+use crate::plot::{self, Panel, Series};
+use crate::run::{self, EvalOptions, TrainOptions};
+
+/// The algorithms compared, in the thesis's order.
+pub const ALGOS: [&str; 3] = ["dqn", "ddpg", "derb-ddpg"];
+
+/// The thesis's episode at which each algorithm first reaches 80% success (Fig. 4.4);
+/// `None`: never within 2,000 episodes.
+pub const THESIS_EPISODE_80: [Option<u64>; 3] = [None, Some(2_000), Some(1_500)];
+
+/// The window over which "holds 80%" is judged: the first episode whose trailing
+/// `HOLD_WINDOW` episodes succeeded at least 80% of the time. A window of 10 (the figure's
+/// smoothing) crosses 80% on a lucky streak long before the rate holds.
+pub const HOLD_WINDOW: usize = 100;
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Seeds per algorithm.
+    pub seeds: Vec<u64>,
+    /// Training episodes per run (the thesis's 2,000).
+    pub episodes: u64,
+    /// Where the runs, CSVs and PNGs go.
+    pub out: PathBuf,
+    /// Runs trained at once.
+    pub jobs: usize,
+    /// Evaluation episodes per policy and path.
+    pub eval_episodes: u32,
+    /// Print a line as each run finishes.
+    pub progress: bool,
+}
+
+/// One training run's figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunFigures {
+    /// Algorithm.
+    pub algo: String,
+    /// Seed.
+    pub seed: u64,
+    /// Its run directory.
+    pub run_dir: PathBuf,
+    /// Per-episode success (0/1), return and mean |cross-track error| (m).
+    #[serde(skip)]
+    pub episodes: Vec<(f64, f64, f64)>,
+    /// First episode (1-based) at which the trailing [`HOLD_WINDOW`] success rate is >= 80%.
+    pub episode_80: Option<u64>,
+    /// First episode at which the moving-window-10 success rate reaches 80%.
+    pub episode_80_w10: Option<u64>,
+    /// Success rate of the last 200 episodes.
+    pub recent_success: f64,
+    /// Mean |cross-track error| of the last 200 episodes (m).
+    pub recent_cross_track_m: f64,
+    /// Wall time of the training (s; 0 when an earlier run was reused).
+    pub wall_s: f64,
+    /// Environment steps.
+    pub steps: u64,
+    /// Evaluation on the curve path: mean and max |cross-track error| (m), success rate.
+    pub curve: (f64, f64, f64),
+    /// Evaluation on the figure-eight path.
+    pub complex: (f64, f64, f64),
+}
+
+/// The whole comparison.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Every run.
+    pub runs: Vec<RunFigures>,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+fn read_metrics(dir: &Path) -> Result<Vec<(f64, f64, f64)>> {
+    let c = run::read_metric_columns(dir, &["success", "return", "mean_cross_track_error_m"])?;
+    Ok((0..c[0].len()).map(|i| (c[0][i], c[1][i], c[2][i])).collect())
+}
+
+pub(crate) fn first_reaching(success: &[f64], window: usize) -> Option<u64> {
+    let ma = plot::moving_average(success, window);
+    ma.iter().enumerate().find(|(i, v)| *i + 1 >= window && **v >= 0.8 - 1e-12).map(|(i, _)| i as u64 + 1)
+}
+
+/// Trains (or reuses) every run, evaluates the policies and writes the report files.
+pub fn reproduce_fig_4_4(opts: &Options) -> Result<Report> {
+    if opts.seeds.is_empty() {
+        return Err(UsageError::new("--seeds: give at least one seed, e.g. --seeds 0..5").into());
+    }
+    if opts.episodes == 0 {
+        return Err(UsageError::new("invalid value '0' for '--episodes' (accepted: an integer >= 1)").into());
+    }
+    std::fs::create_dir_all(opts.out.join("runs"))
+        .map_err(|e| UsageError::new(format!("cannot create '{}': {e}", opts.out.display())))?;
+    let jobs: Vec<(&str, u64)> = ALGOS.iter().flat_map(|a| opts.seeds.iter().map(move |s| (*a, *s))).collect();
+    let t0 = Instant::now();
+    let results = crate::parallel::run(
+        &jobs,
+        opts.jobs,
+        |_, &(algo, seed)| -> Result<(PathBuf, f64, u64)> {
+            let overrides = Overrides {
+                algo: Some(algo.into()),
+                seed: Some(seed),
+                episodes: Some(opts.episodes),
+                ..Overrides::default()
+            };
+            let dir = opts.out.join("runs").join(format!("{algo}__{seed}"));
+            let text = config::to_toml(&config::resolve("path-following", &overrides)?);
+            if run::is_complete_with(&dir, &text) {
+                return Ok((dir, 0.0, 0));
+            }
+            let s = run::train_new(
+                "path-following",
+                &overrides,
+                &TrainOptions { out: Some(dir), force: true, progress: false },
+            )?;
+            Ok((s.run_dir, s.wall_s, s.steps))
+        },
+        |i, r| {
+            if opts.progress {
+                let (algo, seed) = jobs[i];
+                match r {
+                    Ok((_, wall, steps)) if *wall > 0.0 => eprintln!(
+                        "[{:>6.0} s] {algo} seed {seed}: {} episodes, {steps} steps in {wall:.1} s ({:.0} steps/s)",
+                        t0.elapsed().as_secs_f64(),
+                        opts.episodes,
+                        *steps as f64 / wall
+                    ),
+                    Ok(_) => eprintln!("{algo} seed {seed}: complete run reused"),
+                    Err(e) => eprintln!("{algo} seed {seed}: failed: {e:#}"),
+                }
+            }
+        },
+    );
+    let mut runs = Vec::new();
+    for ((algo, seed), r) in jobs.iter().zip(results) {
+        let (dir, wall_s, steps) = r?;
+        let episodes = read_metrics(&dir)?;
+        let success: Vec<f64> = episodes.iter().map(|e| e.0).collect();
+        let tail = &episodes[episodes.len().saturating_sub(200)..];
+        let eval = |scenario: &str| -> Result<(f64, f64, f64)> {
+            let s = run::eval_with(
+                &dir,
+                &EvalOptions {
+                    episodes: opts.eval_episodes,
+                    seed: 2_000_000_000,
+                    scenario: Some(scenario.into()),
+                    trace: Some(dir.join(format!("trace-{scenario}.csv"))),
+                },
+            )?;
+            let m = |name: &str| s.metrics.iter().find(|(n, _, _)| n == name).map(|(_, mean, max)| (*mean, *max));
+            let (mean, _) = m("mean_cross_track_error_m").unwrap_or((f64::NAN, f64::NAN));
+            let (_, max) = m("max_cross_track_error_m").unwrap_or((f64::NAN, f64::NAN));
+            Ok((mean, max, s.success_rate.unwrap_or(f64::NAN)))
+        };
+        runs.push(RunFigures {
+            algo: algo.to_string(),
+            seed: *seed,
+            episode_80: first_reaching(&success, HOLD_WINDOW),
+            episode_80_w10: first_reaching(&success, 10),
+            recent_success: tail.iter().map(|e| e.0).sum::<f64>() / tail.len().max(1) as f64,
+            recent_cross_track_m: tail.iter().map(|e| e.2).sum::<f64>() / tail.len().max(1) as f64,
+            wall_s,
+            steps,
+            curve: eval("curve")?,
+            complex: eval("complex")?,
+            episodes,
+            run_dir: dir,
+        });
+    }
+    let files = write_files(&opts.out, &runs)?;
+    Ok(Report { runs, files })
+}
+
+/// Mean, min and max across seeds of a per-episode quantity after a moving window of 10.
+fn curve(runs: &[&RunFigures], pick: impl Fn(&(f64, f64, f64)) -> f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let smoothed: Vec<Vec<f64>> =
+        runs.iter().map(|r| plot::moving_average(&r.episodes.iter().map(&pick).collect::<Vec<_>>(), 10)).collect();
+    let n = smoothed.iter().map(Vec::len).min().unwrap_or(0);
+    let (mut mean, mut lo, mut hi) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..n {
+        let col: Vec<f64> = smoothed.iter().map(|s| s[i]).collect();
+        mean.push(col.iter().sum::<f64>() / col.len() as f64);
+        lo.push(col.iter().copied().fold(f64::INFINITY, f64::min));
+        hi.push(col.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    }
+    (mean, lo, hi)
+}
+
+fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    let mut csv = String::from(
+        "algo,episode,success_w10_mean,success_w10_min,success_w10_max,return_w10_mean,return_w10_min,return_w10_max,cross_track_w10_mean_m,cross_track_w10_min_m,cross_track_w10_max_m\n",
+    );
+    let mut panels = vec![
+        Panel {
+            title: "Fig. 4.4: success rate (window 10)".into(),
+            x_label: "episode".into(),
+            y_label: "success rate".into(),
+            ..Default::default()
+        },
+        Panel {
+            title: "Fig. 4.5: accumulated reward (window 10)".into(),
+            x_label: "episode".into(),
+            y_label: "return".into(),
+            ..Default::default()
+        },
+        Panel {
+            title: "Fig. 4.6: mean cross-track error (window 10)".into(),
+            x_label: "episode".into(),
+            y_label: "m".into(),
+            ..Default::default()
+        },
+    ];
+    for algo in ALGOS {
+        let mine: Vec<&RunFigures> = runs.iter().filter(|r| r.algo == algo).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let curves = [curve(&mine, |e| e.0), curve(&mine, |e| e.1), curve(&mine, |e| e.2)];
+        for i in 0..curves[0].0.len() {
+            let _ = write!(csv, "{algo},{}", i + 1);
+            for c in &curves {
+                let _ = write!(csv, ",{},{},{}", c.0[i], c.1[i], c.2[i]);
+            }
+            csv.push('\n');
+        }
+        for (panel, (mean, lo, hi)) in panels.iter_mut().zip(curves) {
+            panel.series.push(Series {
+                label: format!("{algo} ({} seeds)", mine.len()),
+                points: mean.iter().enumerate().map(|(i, v)| (i as f64 + 1.0, *v)).collect(),
+                band: Some((lo, hi)),
+            });
+        }
+    }
+    let path = out.join("fig-4.4.csv");
+    uav_rl::policy::write_atomic(&path, csv.as_bytes())?;
+    files.push(path);
+    let path = out.join("fig-4.4-4.6.png");
+    plot::write_png(&path, &panels, 3, 1800, 520)?;
+    files.push(path);
+
+    // Figs. 4.7/4.8: the first seed of every algorithm on both evaluation paths.
+    let mut traj = Vec::new();
+    for scenario in ["curve", "complex"] {
+        let mut panel = Panel {
+            title: format!(
+                "{} path (first seed of each algorithm)",
+                if scenario == "curve" { "Fig. 4.7: curve" } else { "Fig. 4.8: figure-eight" }
+            ),
+            x_label: "east (m)".into(),
+            y_label: "north (m)".into(),
+            equal_axes: true,
+            ..Default::default()
+        };
+        let mut reference = None;
+        for algo in ALGOS {
+            let Some(r) = runs.iter().find(|r| r.algo == algo) else { continue };
+            let trace = r.run_dir.join(format!("trace-{scenario}.csv"));
+            let (points, path_pts) = read_trace(&trace)?;
+            reference.get_or_insert(path_pts);
+            panel.series.push(Series { label: algo.into(), points, band: None });
+        }
+        if let Some(path_pts) = reference {
+            panel.series.push(Series { label: "reference".into(), points: path_pts, band: None });
+        }
+        traj.push(panel);
+    }
+    let path = out.join("fig-4.7-4.8.png");
+    plot::write_png(&path, &traj, 2, 1400, 700)?;
+    files.push(path);
+    let summary = serde_json::to_string_pretty(runs)?;
+    let path = out.join("summary.json");
+    uav_rl::policy::write_atomic(&path, summary.as_bytes())?;
+    files.push(path);
+    Ok(files)
+}
+
+/// The flown track `(east, north)` of a trace, and the reference path rebuilt from the
+/// trace's cross-track error (the point on the path beside the aircraft).
+/// Points `(x, y)` of a plotted line.
+type Line = Vec<(f64, f64)>;
+
+fn read_trace(path: &Path) -> Result<(Line, Line)> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n);
+    let (Some(n), Some(e)) = (col("north_m"), col("east_m")) else {
+        return Err(anyhow::anyhow!("{}: no north_m/east_m columns", path.display()));
+    };
+    let (ct, hd) = (col("cross_track_m"), col("path_heading_rad"));
+    let mut flown = Vec::new();
+    let mut reference = Vec::new();
+    for l in lines {
+        let f: Vec<f64> = l.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect();
+        flown.push((f[e], f[n]));
+        if let (Some(ct), Some(hd)) = (ct, hd) {
+            // The aircraft sits `ct` to the left of the path, whose left normal is
+            // (sin h, -cos h) in north-east.
+            let (s, c) = f[hd].sin_cos();
+            reference.push((f[e] + f[ct] * c, f[n] - f[ct] * s));
+        }
+    }
+    Ok((flown, reference))
+}
+
+/// The report as text: the thesis's figure beside ours for every algorithm.
+pub fn format_report(r: &Report, episodes: u64) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Fig. 4.4: first episode holding >= 80 % success (trailing {HOLD_WINDOW} episodes), {} seeds x {episodes} episodes",
+        r.runs.iter().filter(|x| x.algo == ALGOS[0]).count()
+    );
+    let _ = writeln!(
+        s,
+        "{:>10} {:>8} {:>22} {:>14} {:>12} {:>13} {:>16} {:>16}",
+        "algo",
+        "thesis",
+        "ours (per seed)",
+        "w10 >= 80 %",
+        "last-200 ok",
+        "last-200 ct",
+        "curve ct mean/max",
+        "fig-8 ct mean/max"
+    );
+    for (algo, thesis) in ALGOS.iter().zip(THESIS_EPISODE_80) {
+        let mine: Vec<&RunFigures> = r.runs.iter().filter(|x| x.algo == *algo).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let show = |v: Option<u64>| v.map(|e| e.to_string()).unwrap_or_else(|| "never".into());
+        let per_seed: Vec<String> = mine.iter().map(|x| show(x.episode_80)).collect();
+        let w10: Vec<String> = mine.iter().map(|x| show(x.episode_80_w10)).collect();
+        let mean = |f: &dyn Fn(&RunFigures) -> f64| mine.iter().map(|x| f(x)).sum::<f64>() / mine.len() as f64;
+        let _ = writeln!(
+            s,
+            "{:>10} {:>8} {:>22} {:>14} {:>11.1}% {:>11.2} m {:>8.2}/{:<7.2} {:>8.2}/{:<7.2}",
+            algo,
+            show(thesis),
+            per_seed.join(" "),
+            w10.join(" "),
+            100.0 * mean(&|x| x.recent_success),
+            mean(&|x| x.recent_cross_track_m),
+            mean(&|x| x.curve.0),
+            mine.iter().map(|x| x.curve.1).fold(0.0, f64::max),
+            mean(&|x| x.complex.0),
+            mine.iter().map(|x| x.complex.1).fold(0.0, f64::max),
+        );
+    }
+    let trained: Vec<&RunFigures> = r.runs.iter().filter(|x| x.wall_s > 0.0).collect();
+    if !trained.is_empty() {
+        let wall: f64 = trained.iter().map(|x| x.wall_s).sum::<f64>() / trained.len() as f64;
+        let rate: f64 = trained.iter().map(|x| x.steps as f64 / x.wall_s).sum::<f64>() / trained.len() as f64;
+        let _ =
+            writeln!(s, "mean training wall time {wall:.1} s per run, {rate:.0} env steps/s per run (with updates)");
+    }
+    for f in &r.files {
+        let _ = writeln!(s, "wrote {}", f.display());
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn holding_eighty_percent_needs_the_whole_window() {
+        let mut s = vec![0.0; 50];
+        s.extend(vec![1.0; 200]);
+        assert_eq!(first_reaching(&s, 10), Some(58));
+        assert_eq!(first_reaching(&s, 100), Some(130));
+        assert_eq!(first_reaching(&[1.0; 50], 100), None);
+    }
+}
