@@ -86,6 +86,13 @@ pub fn table_followers(three_d: bool) -> [FollowerState; FOLLOWERS] {
     })
 }
 
+/// Largest lateral acceleration of a case-1 leader (m/s²). The thesis gives no sizes; its
+/// shapes drawn freely can ask more than any follower can fly (a 40 m sine of 200 m wavelength
+/// at 20 m/s needs 16 m/s², against the followers' 4), so each draw caps the leader's speed at
+/// the value that keeps it within 1.5 m/s²: the outer slots of a turn need more than the
+/// leader, and the followers still need room to close their errors.
+pub const CASE1_MAX_LATERAL_MPS2: f64 = 1.5;
+
 /// What the leader flies and where the followers start.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -93,7 +100,9 @@ pub enum FormationScenario {
     /// The curriculum: case 1, 2, 3 in turn, `episodes_per_case` each (the default).
     #[default]
     Curriculum,
-    /// Case 1 only: a circle or a sine wave, size drawn per episode.
+    /// Case 1 only: a circle (radius 100-300 m) or a sine wave (amplitude 10-30 m, wavelength
+    /// 300-600 m), size drawn per episode, speed 12-20 m/s capped by
+    /// [`CASE1_MAX_LATERAL_MPS2`].
     Case1,
     /// Case 2 only: a smooth random 2-D path.
     Case2,
@@ -276,23 +285,29 @@ impl Leader {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let path = match case {
             FormationScenario::Case1 => {
-                let speed = rng.random_range(12.0..20.0);
+                // The speed is capped so that the leader's lateral acceleration stays within
+                // CASE1_MAX_LATERAL_MPS2 (see its documentation).
+                let speed: f64 = rng.random_range(12.0..20.0);
                 let heading = rng.random_range(-PI..PI);
                 if rng.random::<bool>() {
+                    let radius: f64 = rng.random_range(100.0..300.0);
                     LeaderTrajectory::Circle(Circle::new(&CircleConfig {
                         start_m: [0.0; 3],
                         heading_rad: heading,
-                        speed_mps: speed,
-                        radius_m: rng.random_range(100.0..300.0),
+                        speed_mps: speed.min((CASE1_MAX_LATERAL_MPS2 * radius).sqrt()),
+                        radius_m: radius,
                         turn_right: rng.random(),
                     })?)
                 } else {
+                    let amplitude: f64 = rng.random_range(10.0..30.0);
+                    let wavelength: f64 = rng.random_range(300.0..600.0);
+                    let k = 2.0 * PI / wavelength;
                     LeaderTrajectory::Sine(SineWave::new(&SineConfig {
                         start_m: [0.0; 3],
                         heading_rad: heading,
-                        speed_mps: speed,
-                        amplitude_m: rng.random_range(10.0..40.0),
-                        wavelength_m: rng.random_range(200.0..500.0),
+                        speed_mps: speed.min((CASE1_MAX_LATERAL_MPS2 / (amplitude * k * k)).sqrt()),
+                        amplitude_m: amplitude,
+                        wavelength_m: wavelength,
                     })?)
                 }
             }
