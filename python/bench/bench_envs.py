@@ -4,7 +4,7 @@
 
 Rows: a single Pendulum step from Python, bare and through gymnasium.make's wrappers, and
 N copies stepped at once (uav's vector env against gymnasium.vector.SyncVectorEnv of N
-Gymnasium Pendulums). Prints the core count and CPU.
+Gymnasium Pendulums). Each figure is the best of five windows. Prints the core count and CPU.
 """
 
 from __future__ import annotations
@@ -32,38 +32,51 @@ def cpu_name() -> str:
     return platform.processor() or "unknown"
 
 
+def best_rate(run_chunk, seconds: float, windows: int = 5) -> float:
+    """Steps per second of the best of ``windows`` equal windows: on a shared machine the
+    best window is the one least disturbed by other processes."""
+    best = 0.0
+    for _ in range(windows):
+        steps, t0 = 0, time.perf_counter()
+        while True:
+            steps += run_chunk()
+            elapsed = time.perf_counter() - t0
+            if elapsed >= seconds / windows:
+                break
+        best = max(best, steps / elapsed)
+    return best
+
+
 def single_rate(env, seconds: float) -> float:
     env.reset(seed=0)
     actions = np.random.default_rng(0).uniform(-2, 2, size=(4096, 1)).astype(np.float32)
-    steps, t0 = 0, time.perf_counter()
     step = env.step
-    while True:
+
+    def chunk() -> int:
         for a in actions:
             _, _, term, trunc, _ = step(a)
             if term or trunc:
                 env.reset()
-        steps += len(actions)
-        elapsed = time.perf_counter() - t0
-        if elapsed >= seconds:
-            return steps / elapsed
+        return len(actions)
+
+    return best_rate(chunk, seconds)
 
 
 def vector_rate(venv, n: int, seconds: float) -> float:
     venv.reset(seed=0)
-    actions = np.random.default_rng(0).uniform(-2, 2, size=(16, n, 1)).astype(np.float32)
-    calls, t0 = 0, time.perf_counter()
-    while True:
+    actions = np.random.default_rng(0).uniform(-2, 2, size=(4, n, 1)).astype(np.float32)
+
+    def chunk() -> int:
         for a in actions:
             venv.step(a)
-        calls += len(actions)
-        elapsed = time.perf_counter() - t0
-        if elapsed >= seconds:
-            return calls * n / elapsed
+        return len(actions) * n
+
+    return best_rate(chunk, seconds)
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--seconds", type=float, default=2.0, help="time per row (s)")
+    p.add_argument("--seconds", type=float, default=5.0, help="time per row and library (s), in 5 windows")
     p.add_argument("--num-envs", type=int, default=1024, help="copies in the vector rows")
     args = p.parse_args()
     n = args.num_envs

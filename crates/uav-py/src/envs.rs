@@ -11,7 +11,7 @@
 
 use std::sync::Mutex;
 
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use uav_rl::tasks::registry::{self, BoxedEnv, TASKS};
@@ -92,23 +92,24 @@ pub fn read_action(obj: &Bound<'_, PyAny>, space: &Space, buf: &mut [f32]) -> Py
     }
     let n = buf.len();
     let wrong = |got: usize| ActionError::new_err(format!("the action has {got} values, the action space {n}"));
+    // Element reads, not a borrowed slice: an action has a handful of values, and a
+    // borrow costs more than reading them (it is registered with NumPy's borrow tracking).
     if let Ok(a) = obj.cast::<PyArray1<f32>>() {
-        let a: PyReadonlyArray1<f32> = a.readonly();
         if a.len() != n {
             return Err(wrong(a.len()));
         }
-        match a.as_slice() {
-            Ok(s) => buf.copy_from_slice(s),
-            Err(_) => buf.iter_mut().zip(a.as_array().iter()).for_each(|(b, v)| *b = *v),
+        for (i, b) in buf.iter_mut().enumerate() {
+            *b = a.get_owned([i]).unwrap_or(f32::NAN);
         }
         return Ok(());
     }
     if let Ok(a) = obj.cast::<PyArray1<f64>>() {
-        let a = a.readonly();
         if a.len() != n {
             return Err(wrong(a.len()));
         }
-        buf.iter_mut().zip(a.as_array().iter()).for_each(|(b, v)| *b = *v as f32);
+        for (i, b) in buf.iter_mut().enumerate() {
+            *b = a.get_owned([i]).unwrap_or(f64::NAN) as f32;
+        }
         return Ok(());
     }
     if n == 1
