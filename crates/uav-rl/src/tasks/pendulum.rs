@@ -68,7 +68,8 @@ impl Pendulum {
     /// Applies a physical torque (N·m, clipped to ±2) and returns the reward.
     pub fn step_torque(&mut self, torque: f64) -> f64 {
         let u = torque.clamp(-MAX_TORQUE, MAX_TORQUE);
-        let cost = angle_normalize(self.th).powi(2) + 0.1 * self.thdot.powi(2) + 0.001 * u * u;
+        // `0.001 * (u * u)` rounds in the order of Gymnasium's `0.001 * (u**2)`.
+        let cost = angle_normalize(self.th).powi(2) + 0.1 * self.thdot.powi(2) + 0.001 * (u * u);
         let newthdot = (self.thdot + (3.0 * G / (2.0 * L) * self.th.sin() + 3.0 / (M * L * L) * u) * DT)
             .clamp(-MAX_SPEED, MAX_SPEED);
         self.th += newthdot * DT;
@@ -150,7 +151,7 @@ mod tests {
         let mut o = [0.0; 3];
         let out = p.step(&[0.25], &mut o); // torque 0.5
         let u = 0.5;
-        let cost = 1.0 + 0.1 * 0.25 + 0.001 * u * u;
+        let cost = 1.0 + 0.1 * 0.25 + 0.001 * (u * u);
         let thdot = -0.5 + (15.0 * 1.0f64.sin() + 3.0 * u) * 0.05;
         let th = 1.0 + thdot * 0.05;
         assert_eq!(out.reward, -cost);
