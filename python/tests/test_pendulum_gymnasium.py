@@ -41,8 +41,10 @@ def test_identical_states_with_float64_torques(k):
         o_ref, r_ref, te_ref, tr_ref, _ = ref.step(np.array([u], dtype=np.float64))
         o, r, te, tr, _ = ours.step(np.array([u], dtype=np.float32))
         np.testing.assert_array_equal(ours.unwrapped.state(), ref.unwrapped.state, err_msg=f"step {step}")
-        # Both compute the torque cost as `0.001 * (u * u)`, so the rewards are the same bits.
-        assert r == r_ref, f"step {step}: {r!r} vs {r_ref!r}"
+        # Gymnasium squares with NumPy's scalar `**`, which calls the C library's `pow`; that
+        # is not always correctly rounded, while the Rust side squares exactly, so a reward
+        # can differ in its last bit (the state, and so every later step, is unaffected).
+        assert abs(r - r_ref) <= np.spacing(abs(r_ref)), f"step {step}: {r!r} vs {r_ref!r}"
         np.testing.assert_array_equal(o, o_ref)
         assert o.dtype == o_ref.dtype == np.float32
         assert (te, tr) == (te_ref, tr_ref), f"step {step}"

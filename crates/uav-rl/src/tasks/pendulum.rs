@@ -68,7 +68,9 @@ impl Pendulum {
     /// Applies a physical torque (N·m, clipped to ±2) and returns the reward.
     pub fn step_torque(&mut self, torque: f64) -> f64 {
         let u = torque.clamp(-MAX_TORQUE, MAX_TORQUE);
-        // `0.001 * (u * u)` rounds in the order of Gymnasium's `0.001 * (u**2)`.
+        // Grouped as Gymnasium's `0.001 * (u**2)`. Its scalar `**2` goes through the C
+        // library's `pow`, not always correctly rounded, so a reward can still differ from
+        // Gymnasium's in its last bit; the squares here are exact.
         let cost = angle_normalize(self.th).powi(2) + 0.1 * self.thdot.powi(2) + 0.001 * (u * u);
         let newthdot = (self.thdot + (3.0 * G / (2.0 * L) * self.th.sin() + 3.0 / (M * L * L) * u) * DT)
             .clamp(-MAX_SPEED, MAX_SPEED);
