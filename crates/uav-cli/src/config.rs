@@ -362,6 +362,12 @@ pub fn resolve(task: &str, o: &Overrides) -> Result<RunConfig, UsageError> {
         if key.is_empty() {
             return Err(UsageError::new(format!("--set '{s}': empty key")));
         }
+        if ["task", "algo", "preset"].contains(&key) {
+            // These pick the preset the other values start from, so a later --set cannot change them.
+            return Err(UsageError::new(format!(
+                "--set '{s}': '{key}' chooses the preset's values; give it as --{key} (or the task argument)"
+            )));
+        }
         set_path(&mut table, key, parse_value(value.trim()));
         set_keys.push(key.to_string());
     }

@@ -12,3 +12,4 @@ pub mod planner;
 pub mod plot;
 pub mod run;
 pub mod sim;
+pub mod sweep;

@@ -44,6 +44,11 @@ enum Command {
     Plan(PlanArgs),
     /// Reproduce a result of the thesis and print it beside the thesis's figures.
     Reproduce(ReproduceArgs),
+    /// Train a grid of settings times a list of seeds in parallel, one run per core.
+    ///
+    /// Each run is exactly what `uav train TASK --algo A --seed S --set K=V ...` writes.
+    /// Running the same sweep again reuses complete runs and resumes interrupted ones.
+    Sweep(SweepArgs),
     /// Measure physics steps per second of every model on one core.
     Bench(BenchArgs),
 }
@@ -255,6 +260,41 @@ struct ReproduceArgs {
 }
 
 #[derive(Debug, Args)]
+struct SweepArgs {
+    /// The task (pendulum, path-following, formation).
+    #[arg(long)]
+    task: String,
+    /// The algorithm (default: the task's).
+    #[arg(long)]
+    algo: Option<String>,
+    /// Seeds of every grid point: a range A..B (B excluded) or a list 0,3,7.
+    #[arg(long, default_value = "0..5")]
+    seeds: String,
+    /// An axis of the grid, KEY=V1,V2,... (repeatable; values are TOML, an array's commas
+    /// stay inside it), e.g. --set train.batch_size=64,128.
+    #[arg(long = "set", value_name = "KEY=V1,V2")]
+    sets: Vec<String>,
+    /// Episodes of every run (sets train.max_episodes).
+    #[arg(long)]
+    episodes: Option<u64>,
+    /// Environment steps of every run (sets train.total_steps).
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Runs trained at once (default: one per core).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Where the runs go (default runs/sweep-<task>).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print the rows as JSON.
+    #[arg(long)]
+    json: bool,
+    /// No line per finished run.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Debug, Args)]
 struct BenchArgs {
     /// What to measure.
     #[arg(value_enum, default_value = "dynamics")]
@@ -290,6 +330,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => report(eval_command(args)),
         Command::Plan(args) => report(plan_command(args)),
         Command::Reproduce(args) => report(reproduce_command(args)),
+        Command::Sweep(args) => report(sweep_command(args)),
         Command::Bench(args) => bench_command(args),
     }
 }
@@ -431,6 +472,33 @@ fn plan_command(args: PlanArgs) -> anyhow::Result<()> {
             v["steps"],
             v["mean_decision_us"].as_f64().unwrap_or(f64::NAN)
         );
+    }
+    Ok(())
+}
+
+fn sweep_command(args: SweepArgs) -> anyhow::Result<()> {
+    let jobs = args.jobs.unwrap_or_else(uav_cli::parallel::default_jobs);
+    if jobs == 0 {
+        return Err(
+            uav_cli::error::UsageError::new("invalid value '0' for '--jobs' (accepted: an integer >= 1)").into()
+        );
+    }
+    let opts = uav_cli::sweep::Options {
+        out: args.out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{}", args.task))),
+        task: args.task,
+        algo: args.algo,
+        seeds: parse_seeds(&args.seeds)?,
+        axes: args.sets,
+        episodes: args.episodes,
+        steps: args.steps,
+        jobs,
+        progress: !args.quiet,
+    };
+    let (rows, files) = uav_cli::sweep::sweep(&opts)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&rows)?);
+    } else {
+        print!("{}", uav_cli::sweep::format_report(&rows, &files));
     }
     Ok(())
 }

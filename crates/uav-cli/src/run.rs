@@ -398,6 +398,12 @@ fn io(dir: &Path, e: std::io::Error) -> uav_rl::RlError {
     uav_rl::RlError::Io { path: dir.display().to_string(), message: e.to_string() }
 }
 
+/// Whether Ctrl-C has asked every run of this process to stop (it installs the handler on
+/// first use, so a caller that starts runs in a loop can stop starting new ones).
+pub fn stop_requested() -> bool {
+    stop_flag().load(Ordering::Relaxed)
+}
+
 fn stop_flag() -> Arc<AtomicBool> {
     static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
     FLAG.get_or_init(|| {
