@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import faulthandler
 from pathlib import Path
 
 import pytest
@@ -33,11 +34,14 @@ def test_ray_tune_runs_the_sweep_grid_like_uav_sweep(tmp_path: Path, uav_bin):
         "--set", "train.batch_size=16,32", "--set", "train.learning_starts=200", "--set", "train.eval_every=400",
         "--jobs", "2", "--out", str(local), "--quiet",
     )
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    # A Ray that never comes up ends the suite with every thread's traceback instead of hanging.
+    faulthandler.dump_traceback_later(300, exit=True)
     try:
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
         rows = uav.tune.run("pendulum", "ddpg", seeds=[0, 1], grid=GRID, storage=tmp_path / "tune", steps=800)
     finally:
         ray.shutdown()
+        faulthandler.cancel_dump_traceback_later()
     assert len(rows) == 4
     for row in rows:
         mine = Path(row["run_dir"])
