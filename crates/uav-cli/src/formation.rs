@@ -273,7 +273,7 @@ fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
 
     // Fig. 4.11 analogue: recent (window 200) success across the curriculum, per variant.
     let mut panel = Panel {
-        title: "Fig. 4.11: recent success rate (last 200 episodes) through cases 1-3".into(),
+        title: "Fig. 4.11: recent success rate (last 200 episodes) through the cases trained".into(),
         x_label: "episode".into(),
         y_label: "success rate".into(),
         ..Default::default()
@@ -307,8 +307,13 @@ fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
         let mut panels = Vec::new();
         for (name, title) in [("scenario-1", "scenario 1 (Table 4.2)"), ("scenario-2", "scenario 2 (Table 4.3)")] {
             let trace = r.run_dir.join(format!("trace-{name}.csv"));
-            let cols = read_trace(&trace)?;
-            let get = |n: &str| cols.iter().find(|(k, _)| k == n).map(|(_, v)| v.clone()).unwrap_or_default();
+            let mut names = vec!["t_s".to_string(), "leader_x_m".into(), "leader_y_m".into()];
+            for f in 1..=4 {
+                names.extend([format!("f{f}_x_m"), format!("f{f}_y_m"), format!("f{f}_err_m")]);
+            }
+            let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+            let cols = run::read_csv_columns(&trace, &refs)?;
+            let get = |n: &str| names.iter().position(|k| k == n).map(|i| cols[i].clone()).unwrap_or_default();
             let mut top = Panel {
                 title: format!("{title}: top view, {} + {}", r.algo, r.buffer),
                 x_label: "y east (m)".into(),
@@ -343,19 +348,6 @@ fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
     uav_rl::policy::write_atomic(&path, serde_json::to_string_pretty(runs)?.as_bytes())?;
     files.push(path);
     Ok(files)
-}
-
-fn read_trace(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
-    let text = std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
-    let mut lines = text.lines();
-    let mut cols: Vec<(String, Vec<f64>)> =
-        lines.next().unwrap_or_default().split(',').map(|h| (h.to_string(), Vec::new())).collect();
-    for l in lines {
-        for (c, v) in cols.iter_mut().zip(l.split(',')) {
-            c.1.push(v.parse().unwrap_or(f64::NAN));
-        }
-    }
-    Ok(cols)
 }
 
 fn mean(v: impl Iterator<Item = f64>) -> f64 {

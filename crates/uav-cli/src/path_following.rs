@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use serde::Serialize;
 
 use crate::config::{self, Overrides};
@@ -299,26 +299,17 @@ fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
 type Line = Vec<(f64, f64)>;
 
 fn read_trace(path: &Path) -> Result<(Line, Line)> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n);
-    let (Some(n), Some(e)) = (col("north_m"), col("east_m")) else {
-        return Err(anyhow::anyhow!("{}: no north_m/east_m columns", path.display()));
-    };
-    let (ct, hd) = (col("cross_track_m"), col("path_heading_rad"));
-    let mut flown = Vec::new();
-    let mut reference = Vec::new();
-    for l in lines {
-        let f: Vec<f64> = l.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect();
-        flown.push((f[e], f[n]));
-        if let (Some(ct), Some(hd)) = (ct, hd) {
-            // The aircraft sits `ct` to the left of the path, whose left normal is
-            // (sin h, -cos h) in north-east.
-            let (s, c) = f[hd].sin_cos();
-            reference.push((f[e] + f[ct] * c, f[n] - f[ct] * s));
-        }
-    }
+    let c = run::read_csv_columns(path, &["north_m", "east_m", "cross_track_m", "path_heading_rad"])?;
+    let (n, e, ct, hd) = (&c[0], &c[1], &c[2], &c[3]);
+    let flown = e.iter().copied().zip(n.iter().copied()).collect();
+    // The aircraft sits `ct` to the left of the path, whose left normal is (sin h, -cos h) in
+    // north-east.
+    let reference = (0..n.len())
+        .map(|i| {
+            let (s, co) = hd[i].sin_cos();
+            (e[i] + ct[i] * co, n[i] - ct[i] * s)
+        })
+        .collect();
     Ok((flown, reference))
 }
 

@@ -203,8 +203,13 @@ pub fn is_complete_with(dir: &Path, config_text: &str) -> bool {
 /// The named columns of a run's `metrics.csv`, one vector per name (empty cells and `NaN`
 /// read as NaN).
 pub fn read_metric_columns(dir: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
-    let path = dir.join("metrics.csv");
-    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    read_csv_columns(&dir.join("metrics.csv"), names)
+}
+
+/// The named columns of a numeric CSV this crate writes (`metrics.csv`, `uav eval --trace`),
+/// one vector per name; a missing column is an error naming the file.
+pub fn read_csv_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
     let cols = names
