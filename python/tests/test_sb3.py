@@ -31,7 +31,7 @@ def test_sac_learns_uav_pendulum():
     # several times more than it gains for these small networks.
     torch.set_num_threads(1)
     env = gym.make("uav/Pendulum-v1")
-    steps = 3000
+    steps = 6000
     # RL Zoo's SAC settings for Pendulum-v1 (learning rate 1e-3, the rest SB3's defaults),
     # for 6,000 of their 20,000 steps. SB3's run is not bit-reproducible here: after 3,000
     # steps the same seed scored from -124 to -425, after 6,000 -165 twice.
