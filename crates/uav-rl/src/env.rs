@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
+use crate::telemetry::{Frame, Geometry};
 
 /// A space of observations or actions.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -140,6 +141,17 @@ pub trait Env {
     /// entries, when there is more than one agent. Default: none.
     fn agent_outcomes(&self) -> &[AgentOutcome] {
         &[]
+    }
+    /// The static scene of the current episode (obstacles, bounds, the desired path),
+    /// valid after `reset` until the next one. Default: nothing.
+    fn geometry(&self) -> Geometry {
+        Geometry::default()
+    }
+    /// Fills `frame` (already cleared) with the bodies and scalars of the current state:
+    /// after `reset`, the initial state; after `step`, the state it reached. Default: the
+    /// [`Env::info`] scalars only; every task overrides it with its bodies and clock.
+    fn telemetry(&self, frame: &mut Frame) {
+        frame.scalars_from(self.info());
     }
     /// The physical range that actions in `[-1, 1]` are scaled to, per dimension (for the
     /// policy file). Default: `[-1, 1]` itself.

@@ -12,6 +12,7 @@ pub mod noise;
 pub mod policy;
 pub mod replay;
 pub mod tasks;
+pub mod telemetry;
 pub mod trainer;
 
 pub use env::{AgentOutcome, Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
