@@ -3,6 +3,7 @@
 
 pub mod cartpole;
 pub mod formation;
+pub mod ftc;
 pub mod gridworld;
 pub mod path_following;
 pub mod pendulum;
@@ -10,6 +11,7 @@ pub mod registry;
 
 pub use cartpole::CartPole;
 pub use formation::{FormationEnv, FormationTaskConfig};
+pub use ftc::{FtcConfig, FtcEnv};
 pub use gridworld::{GridWorld, GridWorldConfig};
 pub use path_following::{PathFollowing, PathFollowingConfig};
 pub use pendulum::Pendulum;

@@ -3,6 +3,7 @@
 
 use crate::env::Env;
 use crate::error::{Result, RlError};
+use crate::tasks::ftc::{Axis, FtcEnv};
 use crate::tasks::{FormationEnv, PathFollowing, Pendulum};
 
 /// An environment behind a pointer, sendable to another thread (a Python binding releases
@@ -42,6 +43,18 @@ pub const TASKS: &[TaskSpec] = &[
         max_episode_steps: None,
         summary: "four followers hold a triangle behind a leader (section 4.2); the joint observation is 4 x 12, the action 4 x 3",
     },
+    TaskSpec {
+        name: "ftc-lon",
+        gym_id: "uav/FtcLongitudinal-v0",
+        max_episode_steps: Some(1000),
+        summary: "fault-tolerant altitude tracking with the elevator (chapter 5, eqs. 5.29-5.32), faults at 10 s",
+    },
+    TaskSpec {
+        name: "ftc-lat",
+        gym_id: "uav/FtcLateral-v0",
+        max_episode_steps: Some(1000),
+        summary: "fault-tolerant heading and bank tracking with aileron and rudder (chapter 5, eqs. 5.33-5.36), faults at 10 s",
+    },
 ];
 
 /// The spec of the task called `name` (its command-line name or its Gymnasium id).
@@ -75,6 +88,8 @@ pub fn make(name: &str, config: &serde_json::Value, seed: u64) -> Result<BoxedEn
         }
         "path-following" => Ok(Box::new(PathFollowing::new(parse_config("path-following", config)?, seed)?)),
         "formation" => Ok(Box::new(FormationEnv::new(parse_config("formation", config)?, seed)?)),
+        "ftc-lon" => Ok(Box::new(FtcEnv::new(Axis::Lon, parse_config("ftc-lon", config)?, seed)?)),
+        "ftc-lat" => Ok(Box::new(FtcEnv::new(Axis::Lat, parse_config("ftc-lat", config)?, seed)?)),
         other => Err(RlError::Internal(format!("task {other} is listed but not built"))),
     }
 }

@@ -1,0 +1,139 @@
+//! Settings of the fault-tolerant control tasks `ftc-lon` and `ftc-lat`: one config for both,
+//! so that the two agents of one controller are trained and evaluated on the same aircraft,
+//! references and faults.
+
+use serde::{Deserialize, Serialize};
+use uav_dynamics::control::ftc_pid::FtcPidConfig;
+use uav_dynamics::models::fixed_wing_linear::{FixedWingLatConfig, FixedWingLonConfig};
+
+use super::faults::FaultConfig;
+use super::observation::ObservationConfig;
+use super::reference::ReferenceConfig;
+use super::reward::RewardConfig;
+use super::robust::RobustConfig;
+use crate::error::{Result, RlError};
+
+/// Settings of both fault-tolerant control tasks. Values the thesis gives are its own; the
+/// rest are documented choices.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FtcConfig {
+    /// The longitudinal model (step 0.05 s, elevator ±25° at 60°/s, throttle ±1 at 0.5/s).
+    pub lon: FixedWingLonConfig,
+    /// The lateral model (step 0.05 s, aileron ±25°, rudder ±30°, both 60°/s).
+    pub lat: FixedWingLatConfig,
+    /// Steps per episode. Default 1,000, the thesis's (5.3.1): 50 s at the 0.05 s step.
+    pub episode_steps: u32,
+    /// Include the robust terms `η` (5.19–5.23) in the observation and the reward. Default
+    /// true; false is the ablation.
+    pub robust_terms: bool,
+    /// The range of surface commands the actions `[-1, 1]` span, as a multiple of each
+    /// surface's position limit. Default 1.25: the policy can ask for more than a surface
+    /// gives, which is what the penalty of eq. 5.25 ("generated actions beyond this limit")
+    /// needs in order to mean anything; with a range equal to the limit it could never act.
+    pub command_range: f64,
+    /// Proportional gain of the throttle's speed loop (throttle per m/s). Default 0.3, the
+    /// PID baseline's (`FtcPidConfig::speed`): the throttle is held by that speed loop for
+    /// every controller (see `uav_dynamics::control::ftc_pid` for why it cannot be fixed).
+    pub speed_kp: f64,
+    /// Integral gain of the speed loop (throttle per m·s). Default 0.1, the baseline's.
+    pub speed_ki: f64,
+    /// The references.
+    pub reference: ReferenceConfig,
+    /// The faults and the two training phases.
+    pub faults: FaultConfig,
+    /// The robust terms' guard and weights.
+    pub robust: RobustConfig,
+    /// The reward.
+    pub reward: RewardConfig,
+    /// The observation's scales.
+    pub observation: ObservationConfig,
+    /// Recovery band of the altitude error (m): the recovery time is how long after the
+    /// fault time the error last leaves this band. Default 2 (10 % of the largest reference).
+    pub recovery_band_altitude_m: f64,
+    /// Recovery band of the heading error (deg). Default 2.
+    pub recovery_band_angle_deg: f64,
+    /// Recovery band of the bank error (deg). Default 4: the healthy PID baseline flies the
+    /// evaluation profile's coordinated turn about 2.2° steeper than `φ^d` (its heading loop
+    /// adds bank to catch up), so a 2° band would count steady turning as unrecovered.
+    pub recovery_band_bank_deg: f64,
+    /// The "late" RMSE covers the errors from this long after the fault time to the end (s):
+    /// the tracking after the transient. Default 20.
+    pub late_after_s: f64,
+}
+
+impl Default for FtcConfig {
+    fn default() -> Self {
+        let pid = FtcPidConfig::default();
+        Self {
+            lon: FixedWingLonConfig::default(),
+            lat: FixedWingLatConfig::default(),
+            episode_steps: 1_000,
+            robust_terms: true,
+            command_range: 1.25,
+            speed_kp: pid.speed.kp,
+            speed_ki: pid.speed.ki,
+            reference: ReferenceConfig::default(),
+            faults: FaultConfig::default(),
+            robust: RobustConfig::default(),
+            reward: RewardConfig::default(),
+            observation: ObservationConfig::default(),
+            recovery_band_altitude_m: 2.0,
+            recovery_band_angle_deg: 2.0,
+            recovery_band_bank_deg: 4.0,
+            late_after_s: 20.0,
+        }
+    }
+}
+
+impl FtcConfig {
+    /// Checks every value, naming the key at fault (as `ftc.KEY`).
+    pub fn validate(&self) -> Result<()> {
+        let bad = |key: &str, v: String, accepted: &str| {
+            Err(RlError::InvalidConfig { key: format!("ftc.{key}"), value: v, accepted: accepted.into() })
+        };
+        self.lon.validate()?;
+        self.lat.validate()?;
+        if self.lon.dt_s != self.lat.dt_s {
+            return bad("lat.dt_s", self.lat.dt_s.to_string(), "the same step as lon.dt_s (one clock for both agents)");
+        }
+        if self.episode_steps == 0 {
+            return bad("episode_steps", "0".into(), "an integer >= 1");
+        }
+        if !(self.command_range >= 1.0 && self.command_range <= 10.0) {
+            return bad("command_range", self.command_range.to_string(), "a number in [1, 10]");
+        }
+        for (k, v) in [("speed_kp", self.speed_kp), ("speed_ki", self.speed_ki)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(k, v.to_string(), "a finite gain >= 0");
+            }
+        }
+        for (k, v) in [
+            ("recovery_band_altitude_m", self.recovery_band_altitude_m),
+            ("recovery_band_angle_deg", self.recovery_band_angle_deg),
+            ("recovery_band_bank_deg", self.recovery_band_bank_deg),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(k, v.to_string(), "a finite number > 0");
+            }
+        }
+        if !(self.late_after_s.is_finite() && self.late_after_s >= 0.0) {
+            return bad("late_after_s", self.late_after_s.to_string(), "a time >= 0 s");
+        }
+        self.reference.validate()?;
+        self.faults.validate()?;
+        self.robust.validate()?;
+        self.reward.validate()?;
+        self.observation.validate()
+    }
+
+    /// The step (s).
+    pub fn dt_s(&self) -> f64 {
+        self.lon.dt_s
+    }
+
+    /// An episode's duration (s).
+    pub fn duration_s(&self) -> f64 {
+        f64::from(self.episode_steps) * self.dt_s()
+    }
+}
