@@ -13,7 +13,7 @@ use uav_rl::trainer::TrainConfig;
 use crate::error::UsageError;
 
 /// Tasks `uav train` knows.
-pub const TASKS: &[&str] = &["pendulum", "path-following", "formation"];
+pub const TASKS: &[&str] = &["pendulum", "path-following", "formation", "landing", "ftc-lon", "ftc-lat"];
 /// Hyperparameter presets.
 pub const PRESETS: &[&str] = &["zoo", "thesis"];
 
@@ -22,6 +22,8 @@ pub fn algos(task: &str) -> &'static [&'static str] {
     match task {
         "path-following" => &["derb-ddpg", "ddpg", "dqn"],
         "formation" => &["td3", "ddpg"],
+        "ftc-lon" | "ftc-lat" => &["sac"],
+        "landing" => &["td3"],
         _ => &["td3", "ddpg", "sac"],
     }
 }
@@ -76,6 +78,19 @@ pub struct RunConfig {
     /// The formation task's settings, when `task = "formation"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub formation: Option<FormationTaskConfig>,
+    /// The fault-tolerant control tasks' settings, when `task = "ftc-lon"` or `"ftc-lat"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ftc: Option<uav_rl::tasks::FtcConfig>,
+    /// The landing task's settings, when `task = "landing"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub landing: Option<uav_rl::tasks::LandingConfig>,
+    /// TILT's stages and settings (Algorithm 5), for a `uav train landing` run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt: Option<crate::landing::TiltConfig>,
+    /// What the run logs besides `metrics.csv`: MCAP, Rerun, plots, how many
+    /// trajectories.
+    #[serde(default)]
+    pub log: crate::sinks::LogConfig,
 }
 
 impl RunConfig {
@@ -111,13 +126,25 @@ pub fn preset(task: &str, algo: &str, preset: &str, seed: u64) -> Result<RunConf
         dqn: None,
         path_following: None,
         formation: None,
+        ftc: None,
+        landing: None,
+        tilt: None,
+        log: crate::sinks::LogConfig::default(),
     };
     if task == "path-following" {
         path_following_preset(&mut c);
         return Ok(c);
     }
+    if task.starts_with("ftc-") {
+        crate::ftc::preset(&mut c);
+        return Ok(c);
+    }
     if task == "formation" {
         formation_preset(&mut c);
+        return Ok(c);
+    }
+    if task == "landing" {
+        crate::landing::preset(&mut c);
         return Ok(c);
     }
     match preset {
@@ -421,6 +448,8 @@ fn typed(table: toml::Table, source: &dyn Fn(&str) -> String) -> Result<RunConfi
 
 /// The task section and the algorithm/buffer combinations each task accepts.
 fn check_task(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<(), UsageError> {
+    crate::ftc::check_config(c, source)?;
+    crate::landing::check_config(c, source)?;
     let kind = c.train.memory.name();
     let combo = |accepted: &str| {
         Err(UsageError::new(format!(

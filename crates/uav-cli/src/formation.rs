@@ -153,6 +153,7 @@ fn scenario(dir: &Path, name: &str) -> Result<ScenarioFigures> {
             seed: 0,
             scenario: Some(name.into()),
             trace: Some(dir.join(format!("trace-{name}.csv"))),
+            ..EvalOptions::default()
         },
     )?;
     let m = |n: &str| s.metrics.iter().find(|(k, _, _)| k == n).map(|(_, mean, _)| *mean).unwrap_or(f64::NAN);

@@ -51,6 +51,40 @@ enum Command {
     Sweep(SweepArgs),
     /// Measure physics steps per second of every model on one core.
     Bench(BenchArgs),
+    /// Open a run's Rerun recording (its `log.rrd`, or an evaluation's) in the Rerun viewer.
+    ///
+    /// The viewer is the `rerun` command of `pip install rerun-sdk==0.36.*`; when it is
+    /// missing, this says how to install it. Foxglove opens the run's `log.mcap` directly.
+    View(ViewArgs),
+    /// Plot a metrics.csv column of several runs against the episode: runs that differ
+    /// only by seed are one line (the mean) with a band (lowest to highest run).
+    Plot(PlotArgs),
+}
+
+#[derive(Debug, Args)]
+struct ViewArgs {
+    /// A run directory, an evaluation directory (RUN_DIR/eval/NAME) or an .rrd file.
+    #[arg(value_name = "RUN_DIR")]
+    target: PathBuf,
+    /// Print the viewer command instead of starting it.
+    #[arg(long)]
+    print: bool,
+}
+
+#[derive(Debug, Args)]
+struct PlotArgs {
+    /// Run directories (each with metrics.csv and config.toml).
+    #[arg(value_name = "RUN_DIR", required = true, num_args = 1..)]
+    runs: Vec<PathBuf>,
+    /// The PNG to write.
+    #[arg(long, default_value = "plot.png")]
+    out: PathBuf,
+    /// The metrics.csv column: return, success, length or a task metric.
+    #[arg(long, default_value = "return")]
+    column: String,
+    /// Episodes in each run's moving average (>= 1).
+    #[arg(long, default_value_t = uav_cli::run_plots::WINDOW)]
+    window: usize,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -164,8 +198,16 @@ struct TrainArgs {
     #[arg(long)]
     force: bool,
     /// Continue the run in DIR from its newest checkpoint.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["task", "algo", "buffer", "steps", "episodes", "seed", "config", "sets", "preset", "out", "force"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["task", "algo", "buffer", "steps", "episodes", "seed", "config", "sets", "preset", "out", "force", "tilt"])]
     resume: Option<PathBuf>,
+    /// For `landing`: the TILT stages (Algorithm 5): none (TD3 from scratch), bc, bc+td3
+    /// or bc+td3+transfer (the default); one sub-directory per stage.
+    #[arg(long)]
+    tilt: Option<String>,
+    /// For ftc, ftc-lon and ftc-lat: keep the robust terms (eqs. 5.19-5.23) in the
+    /// observation and the reward (true, the default) or leave them out (false, the ablation).
+    #[arg(long, value_name = "BOOL")]
+    robust_terms: Option<bool>,
     /// No progress output.
     #[arg(long, short)]
     quiet: bool,
@@ -195,6 +237,28 @@ struct EvalArgs {
     /// Write every step of the first episode (the task's info scalars) to this CSV.
     #[arg(long, value_name = "FILE")]
     trace: Option<PathBuf>,
+    /// For `uav train ftc` directories: the fault from 10 s: none (the default), loe,
+    /// rudder-stuck, or ACTUATOR:loe=E / ACTUATOR:stuck=DEG joined by '+'.
+    #[arg(long)]
+    fault: Option<String>,
+    /// Where the evaluation's logs (MCAP, Rerun, every step of every episode), plots and
+    /// summary.json go. Default: RUN_DIR/eval/<scenario, or "default">.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Write no logs or plots, only print the figures.
+    #[arg(long)]
+    no_log: bool,
+    /// For landing runs: the platform motion, shuttle, circle or both (default both).
+    #[arg(long)]
+    platform: Option<String>,
+    /// For landing runs: the vehicle, sim (nominal) or real (the mismatched stand-in for
+    /// the flight tests); default sim.
+    #[arg(long)]
+    model: Option<String>,
+    /// For landing runs: landing trials to fly (default 100); prints the centre, platform
+    /// and failure counts (Fig. 4.27).
+    #[arg(long, allow_negative_numbers = true)]
+    trials: Option<i64>,
     /// Print a JSON object (mean_return, std_return, episodes, returns, seed, scenario,
     /// success_rate, metrics).
     #[arg(long)]
@@ -254,6 +318,10 @@ struct ReproduceArgs {
     /// Runs trained at once (default: one per core).
     #[arg(long)]
     jobs: Option<usize>,
+    /// fig-4.28: landing trials per controller, model and platform motion (default 100,
+    /// the thesis's).
+    #[arg(long, allow_negative_numbers = true)]
+    trials: Option<i64>,
     /// Print JSON rows.
     #[arg(long)]
     json: bool,
@@ -320,6 +388,9 @@ enum BenchTarget {
     Dynamics,
     /// Pendulum training throughput (env steps/s, gradient updates/s) and the return reached.
     Rl,
+    /// What logging costs training: each task without logs, with the default logging and
+    /// with every episode logged; wall time, steps/s, overhead and log sizes.
+    Logging,
 }
 
 fn main() -> ExitCode {
@@ -332,7 +403,20 @@ fn main() -> ExitCode {
         Command::Reproduce(args) => report(reproduce_command(args)),
         Command::Sweep(args) => report(sweep_command(args)),
         Command::Bench(args) => bench_command(args),
+        Command::View(args) => report(uav_cli::view::view(&args.target, args.print)),
+        Command::Plot(args) => report(plot_command(args)),
     }
+}
+
+fn plot_command(args: PlotArgs) -> anyhow::Result<()> {
+    if args.window == 0 {
+        return Err(
+            uav_cli::error::UsageError::new("invalid value '0' for '--window' (accepted: an integer >= 1)").into()
+        );
+    }
+    let out = uav_cli::run_plots::overlay(&args.runs, &args.column, args.window, &args.out)?;
+    println!("{}", out.display());
+    Ok(())
 }
 
 fn report(result: anyhow::Result<()>) -> ExitCode {
@@ -346,6 +430,15 @@ fn report(result: anyhow::Result<()>) -> ExitCode {
 }
 
 fn train_command(args: TrainArgs) -> anyhow::Result<()> {
+    if let Some(t) = &args.tilt
+        && args.task.as_deref() != Some("landing")
+    {
+        return Err(uav_cli::error::UsageError::new(format!(
+            "--tilt '{t}' applies only to the landing task (uav train landing --tilt ...), not to {}",
+            args.task.as_deref().unwrap_or("a resumed run")
+        ))
+        .into());
+    }
     if args.task.as_deref() == Some("planner") {
         let reward = args.reward.as_deref().ok_or_else(|| {
             uav_cli::error::UsageError::new("`uav train planner` needs --reward (accepted: basic, pedestrian)")
@@ -373,7 +466,14 @@ fn train_command(args: TrainArgs) -> anyhow::Result<()> {
     if args.reward.is_some() {
         return Err(uav_cli::error::UsageError::new("--reward applies only to `uav train planner`").into());
     }
+    let robust_set = uav_cli::ftc::robust_terms_set(args.task.as_deref(), args.robust_terms)?;
+    let args = TrainArgs { sets: robust_set.into_iter().chain(args.sets).collect(), ..args };
+    if args.task.as_deref() == Some("ftc") {
+        return ftc_train_command(args);
+    }
+    let landing = args.task.as_deref() == Some("landing");
     let summary = match &args.resume {
+        Some(dir) if uav_cli::landing::is_tilt_run(dir) => uav_cli::landing::resume(dir, !args.quiet)?,
         Some(dir) => run::resume(dir, !args.quiet)?,
         None => {
             let overrides = Overrides {
@@ -389,7 +489,11 @@ fn train_command(args: TrainArgs) -> anyhow::Result<()> {
                 },
             };
             let opts = TrainOptions { out: args.out, force: args.force, progress: !args.quiet };
-            run::train_new(args.task.as_deref().unwrap_or_default(), &overrides, &opts)?
+            if landing {
+                uav_cli::landing::train(&overrides, args.tilt.as_deref(), &opts)?
+            } else {
+                run::train_new(args.task.as_deref().unwrap_or_default(), &overrides, &opts)?
+            }
         }
     };
     let ret = summary.final_mean_return.map(|r| format!(", final evaluation mean return {r:.1}")).unwrap_or_default();
@@ -431,8 +535,28 @@ fn eval_command(args: EvalArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let run_dir = PathBuf::from(&args.target[0]);
-    let opts =
-        run::EvalOptions { episodes: args.episodes, seed: args.seed, scenario: args.scenario, trace: args.trace };
+    if args.fault.is_some() || uav_cli::ftc::is_ftc_run(&run_dir) {
+        return ftc_eval_command(&run_dir, args.fault.as_deref(), args.json);
+    }
+    let landing_flags = args.platform.is_some() || args.model.is_some() || args.trials.is_some();
+    if landing_flags || (uav_cli::landing::is_landing_run(&run_dir) && args.scenario.is_none()) {
+        return uav_cli::landing::eval_cli(
+            &run_dir,
+            args.platform.as_deref(),
+            args.model.as_deref(),
+            args.trials,
+            args.seed,
+            args.json,
+        );
+    }
+    let opts = run::EvalOptions {
+        episodes: args.episodes,
+        seed: args.seed,
+        scenario: args.scenario,
+        trace: args.trace,
+        out: args.out,
+        no_log: args.no_log,
+    };
     let s = run::eval_with(&run_dir, &opts)?;
     if args.json {
         println!("{}", serde_json::to_string(&s)?);
@@ -528,6 +652,9 @@ fn reproduce_command(args: ReproduceArgs) -> anyhow::Result<()> {
         );
     }
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(&args.what));
+    if args.what == "fig-5.3" {
+        return ftc_reproduce_command(args, out, jobs);
+    }
     if args.what == "table-4.1" {
         let opts = uav_cli::formation::Options {
             seeds: parse_seeds(args.seeds.as_deref().unwrap_or("0..3"))?,
@@ -548,6 +675,35 @@ fn reproduce_command(args: ReproduceArgs) -> anyhow::Result<()> {
             print!("{}", uav_cli::formation::format_report(&report));
         }
         return Ok(());
+    }
+    if args.what == "fig-4.28" {
+        if args.variants.is_some() || args.cases != 3 || args.episodes.is_some() || args.seeds.is_some() {
+            return Err(uav_cli::error::UsageError::new(
+                "--variants, --cases, --episodes and --seeds do not apply to fig-4.28 (it takes --seed, --trials, --set and --jobs)",
+            )
+            .into());
+        }
+        let trials = match args.trials {
+            None => 100,
+            Some(n) if (1..=1_000_000).contains(&n) => n as u32,
+            Some(n) => {
+                return Err(uav_cli::error::UsageError::new(format!(
+                    "invalid value '{n}' for '--trials' (accepted: an integer in 1..=1000000)"
+                ))
+                .into());
+            }
+        };
+        let opts = uav_cli::landing::ReproduceOptions { seed: args.seed, trials, out, jobs, sets: args.sets };
+        let report = uav_cli::landing::reproduce(&opts)?;
+        if args.json {
+            println!("{}", serde_json::to_string(&report)?);
+        } else {
+            print!("{}", uav_cli::landing::format_report(&report));
+        }
+        return Ok(());
+    }
+    if args.trials.is_some() {
+        return Err(uav_cli::error::UsageError::new("--trials applies only to fig-4.28").into());
     }
     if args.variants.is_some() || !args.sets.is_empty() || args.cases != 3 {
         return Err(uav_cli::error::UsageError::new("--variants, --set and --cases apply only to table-4.1").into());
@@ -571,7 +727,7 @@ fn reproduce_command(args: ReproduceArgs) -> anyhow::Result<()> {
     }
     if args.what != "table-3.3" {
         return Err(uav_cli::error::UsageError::new(format!(
-            "invalid value '{}' for what to reproduce (accepted: table-3.3, fig-4.4, table-4.1)",
+            "invalid value '{}' for what to reproduce (accepted: table-3.3, fig-4.4, table-4.1, fig-4.28, fig-5.3)",
             args.what
         ))
         .into());
@@ -687,6 +843,68 @@ fn bench_command(args: BenchArgs) -> ExitCode {
             let algos: Vec<&str> = args.algos.iter().map(String::as_str).collect();
             uav_cli::bench::rl(&configs, &algos, args.seed, |row| println!("{row}"));
         }
+        BenchTarget::Logging => {
+            println!("{}", uav_cli::bench::machine_line());
+            let scratch = std::env::temp_dir().join(format!("uav-bench-logging-{}", std::process::id()));
+            let result = uav_cli::bench_logging::logging(uav_cli::bench_logging::CASES, args.seed, &scratch, |row| {
+                println!("{row}")
+            });
+            std::fs::remove_dir_all(&scratch).ok();
+            if let Err(e) = result {
+                eprintln!("error: {e:#}");
+                return ExitCode::from(uav_cli::error::exit_code(&e));
+            }
+        }
     }
     ExitCode::SUCCESS
+}
+
+fn ftc_train_command(args: TrainArgs) -> anyhow::Result<()> {
+    let overrides = Overrides {
+        file: args.config,
+        algo: args.algo,
+        preset: args.preset,
+        seed: args.seed,
+        steps: args.steps,
+        episodes: args.episodes,
+        sets: match &args.buffer {
+            Some(kind) => std::iter::once(uav_cli::config::buffer_set(kind)?).chain(args.sets).collect(),
+            None => args.sets,
+        },
+    };
+    let opts = TrainOptions { out: args.out, force: args.force, progress: !args.quiet };
+    let r = uav_cli::ftc::train(&overrides, &opts)?;
+    for (name, s) in [("lon", &r.lon), ("lat", &r.lat)] {
+        eprintln!("trained the {name} agent: {} steps in {:.1} s", s.steps, s.wall_s);
+    }
+    println!("{}", r.run_dir.display());
+    Ok(())
+}
+
+fn ftc_eval_command(dir: &std::path::Path, fault: Option<&str>, json: bool) -> anyhow::Result<()> {
+    let e = uav_cli::ftc::evaluate(dir, fault)?;
+    if json {
+        println!("{}", serde_json::to_string(&e)?);
+    } else {
+        print!("{}", uav_cli::ftc::format_evaluation(&e));
+    }
+    Ok(())
+}
+
+fn ftc_reproduce_command(args: ReproduceArgs, out: PathBuf, jobs: usize) -> anyhow::Result<()> {
+    let opts = uav_cli::ftc::ReproduceOptions {
+        seeds: parse_seeds(args.seeds.as_deref().unwrap_or("0"))?,
+        episodes: args.episodes,
+        out,
+        jobs,
+        progress: true,
+        sets: args.sets,
+    };
+    let report = uav_cli::ftc::reproduce(&opts)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print!("{}", uav_cli::ftc::format_report(&report));
+    }
+    Ok(())
 }

@@ -163,6 +163,7 @@ pub fn reproduce_fig_4_4(opts: &Options) -> Result<Report> {
                     seed: 2_000_000_000,
                     scenario: Some(scenario.into()),
                     trace: Some(dir.join(format!("trace-{scenario}.csv"))),
+                    ..EvalOptions::default()
                 },
             )?;
             let m = |name: &str| s.metrics.iter().find(|(n, _, _)| n == name).map(|(_, mean, max)| (*mean, *max));

@@ -138,6 +138,7 @@ pub fn plan(spec: &str, planner: &str, policy: Option<&Path>, out: Option<&Path>
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         result.write_csv(dir.join("path.csv"), scenario.dt).map_err(input)?;
         std::fs::write(dir.join("flight.json"), serde_json::to_string_pretty(&result.to_json())?)?;
+        log_flight(dir, &scenario, &result, planner)?;
     }
     Ok(result.to_json())
 }
@@ -158,4 +159,65 @@ pub fn reproduce_table_3_3(episodes_per_phase: Option<u64>, seed: u64) -> Result
     let basic = train(RewardKind::Basic, episodes_per_phase, seed, &mut |_| {});
     let pedestrian = train(RewardKind::Pedestrian, episodes_per_phase, seed, &mut |_| {});
     table_3_3(&basic, &pedestrian).map_err(input)
+}
+
+/// Replays `result`'s flight of `scenario` through the sinks: `log.mcap`, `log.rrd` and
+/// `trajectory.png` in `dir`. The world is advanced exactly as [`fly`] advanced it, so the
+/// moving obstacles are where the planner saw them. The planner's frame is already
+/// x east, y north, z up.
+fn log_flight(
+    dir: &Path,
+    scenario: &uav_planner::Scenario,
+    result: &uav_planner::FlightResult,
+    planner: &str,
+) -> Result<()> {
+    use uav_rl::telemetry::{Body, BodyKind, Geometry, Shape};
+    let v = |p: uav_planner::Vec3| [p.x, p.y, p.z];
+    let meta = crate::sinks::RunMeta {
+        task: "planner".into(),
+        algo: planner.into(),
+        seed: 0,
+        config_toml: serde_json::to_string_pretty(&result.to_json()).unwrap_or_default(),
+        kind: "plan".into(),
+    };
+    let mut rec = crate::sinks::Recorder::open(dir, "log", &crate::sinks::LogConfig::default(), &meta, 1, true)?;
+    let mut world = scenario.world();
+    let mut geometry = Geometry::default();
+    let (lo, hi) = (v(world.bounds.min), v(world.bounds.max));
+    let center = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])];
+    let half = [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1]), 0.5 * (hi[2] - lo[2])];
+    geometry.push("bounds", Shape::Box { center, half_extents: half }, [200, 200, 200, 40]);
+    geometry.push("start", Shape::Points { points: vec![v(scenario.start)], radius: 1.0 }, [30, 144, 255, 255]);
+    geometry.push("goal", Shape::Points { points: vec![v(scenario.goal)], radius: 1.0 }, [255, 215, 0, 255]);
+    for (i, o) in world.obstacles.iter().enumerate().filter(|(_, o)| !o.is_moving()) {
+        let c = v(o.center());
+        let shape = match o.shape() {
+            uav_planner::ObstacleShape::Box { half_extents } => Shape::Box { center: c, half_extents },
+            uav_planner::ObstacleShape::Sphere { radius } => Shape::Sphere { center: c, radius },
+            uav_planner::ObstacleShape::Cylinder { radius, half_height } => {
+                Shape::Cylinder { center: c, radius, half_height }
+            }
+        };
+        geometry.push(format!("obstacle_{i}"), shape, BodyKind::Obstacle.color());
+    }
+    let fill = |f: &mut uav_rl::telemetry::Frame, world: &uav_planner::World, k: usize| {
+        f.sim_time = Some(k as f64 * scenario.dt);
+        f.bodies.push(Body::new("uav", BodyKind::Uav, v(result.path[k]), scenario.uav_radius));
+        for (i, o) in world.obstacles.iter().enumerate().filter(|(_, o)| o.is_moving()) {
+            f.bodies.push(Body::new(format!("obstacle_{i}"), BodyKind::Obstacle, v(o.center()), o.bounding_radius()));
+        }
+        f.scalar("clearance_m", world.clearance(result.path[k]));
+        f.scalar("distance_to_goal_m", (scenario.goal - result.path[k]).length());
+    };
+    rec.begin_scene(geometry, 0, 0, |f| fill(f, &world, 0))?;
+    for k in 1..result.path.len() {
+        world.advance(scenario.dt);
+        rec.step_with(k as u64, |f| fill(f, &world, k))?;
+    }
+    rec.end(0, result.path.len() as u64, &[("success".into(), f64::from(u8::from(result.success)))])?;
+    rec.finish()?;
+    if let Some(trace) = &rec.trace {
+        crate::run_plots::evaluation_plots(dir, trace, &format!("{planner} flight"))?;
+    }
+    Ok(())
 }

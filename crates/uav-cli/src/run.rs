@@ -9,6 +9,12 @@
 //!   checkpoints/         step_<N>.ckpt (the whole training state) and `latest`
 //!   policy.safetensors   the actor's weights
 //!   policy.json          how to run them
+//!   log.mcap             telemetry for Foxglove (see `sinks::mcap`)
+//!   log.rrd              the same for the Rerun viewer (see `sinks::rerun`)
+//!   log-from-step-N.*    the logs of a run resumed at step N (a file cannot be continued
+//!                        once closed, so each invocation writes its own)
+//!   plots/learning.png   return, success rate, task metric, evaluations
+//!   eval/<scenario>/     what `uav eval` wrote: summary.json, logs, trajectory and error plots
 //! ```
 
 use std::fs::{File, OpenOptions};
@@ -35,12 +41,13 @@ use uav_rl::{ResetOptions, Space};
 
 use crate::config::{self, Overrides, RunConfig};
 use crate::error::UsageError;
+use crate::sinks::{Recorder, RunMeta};
 
 /// How many checkpoints a run keeps (the newest ones).
 const KEEP_CHECKPOINTS: usize = 2;
 
 /// The seed of the loop's generator, kept apart from the environment's stream.
-fn loop_rng(seed: u64) -> ChaCha8Rng {
+pub(crate) fn loop_rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15)
 }
 
@@ -89,6 +96,14 @@ macro_rules! with_env {
             }
             "formation" => {
                 let $env = formation_env($config, $seed, $scenario)?;
+                $body
+            }
+            "ftc-lon" | "ftc-lat" => {
+                let $env = crate::ftc::env_for_run($config, $seed, $scenario)?;
+                $body
+            }
+            "landing" => {
+                let $env = crate::landing::env_for_run($config, $seed, $scenario)?;
                 $body
             }
             _ => {
@@ -176,6 +191,8 @@ pub fn resume(dir: &Path, progress: bool) -> Result<TrainSummary> {
     match config.task.as_str() {
         "path-following" => resume_with::<PathFollowing>(dir, &ckpt, &config, progress),
         "formation" => resume_with::<FormationEnv>(dir, &ckpt, &config, progress),
+        "ftc-lon" | "ftc-lat" => resume_with::<uav_rl::tasks::FtcEnv>(dir, &ckpt, &config, progress),
+        "landing" => resume_with::<uav_rl::tasks::Landing>(dir, &ckpt, &config, progress),
         _ => resume_with::<Pendulum>(dir, &ckpt, &config, progress),
     }
 }
@@ -243,7 +260,7 @@ fn latest_checkpoint(dir: &Path) -> Result<PathBuf> {
     Ok(path)
 }
 
-fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
+pub(crate) fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
     if dir.exists() {
         let non_empty = std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(true);
         if non_empty && !force {
@@ -278,6 +295,17 @@ fn truncate_csv(path: &Path, rows: usize) -> Result<()> {
     std::fs::write(path, out).with_context(|| format!("cannot rewrite {}", path.display()))
 }
 
+/// What a recording says about the run that wrote it.
+fn run_meta(config: &RunConfig, kind: &str) -> RunMeta {
+    RunMeta {
+        task: config.task.clone(),
+        algo: config.algo.clone(),
+        seed: config.seed,
+        config_toml: config::to_toml(config),
+        kind: kind.into(),
+    }
+}
+
 fn write_status(dir: &Path, status: &str, step: u64) -> Result<()> {
     let json = serde_json::json!({ "status": status, "step": step });
     uav_rl::policy::write_atomic(&dir.join("status.json"), json.to_string().as_bytes())?;
@@ -309,11 +337,13 @@ fn policy_meta(config: &RunConfig, agent: &Agent, env: &impl Env) -> PolicyMeta 
 struct RunObserver<'a> {
     dir: &'a Path,
     config: &'a RunConfig,
+    recorder: Recorder,
     metrics: BufWriter<File>,
     evals: BufWriter<File>,
     stop: Arc<AtomicBool>,
     progress: Progress,
     last_eval: Option<f64>,
+    metric_names: Vec<&'static str>,
 }
 
 fn open_csv(path: &Path, header: &str, append: bool) -> Result<BufWriter<File>> {
@@ -332,8 +362,34 @@ fn open_csv(path: &Path, header: &str, append: bool) -> Result<BufWriter<File>> 
     Ok(w)
 }
 
+/// The figures of an episode that every sink gets.
+fn episode_values(r: &EpisodeRecord, metric_names: &[&'static str]) -> Vec<(String, f64)> {
+    let mut v = vec![("return".to_string(), r.episode_return), ("length".to_string(), r.length as f64)];
+    if let Some(s) = r.info.success {
+        v.push(("success".into(), f64::from(u8::from(s))));
+    }
+    v.extend(metric_names.iter().zip(&r.info.metrics).map(|(n, m)| (n.to_string(), *m)));
+    v
+}
+
+fn sink_error(dir: &Path, e: anyhow::Error) -> uav_rl::RlError {
+    uav_rl::RlError::Io { path: dir.display().to_string(), message: format!("{e:#}") }
+}
+
 impl<E: Env + Clone + Serialize> TrainObserver<E> for RunObserver<'_> {
+    fn on_episode_start(&mut self, env: &E, episode: u64, step: u64) -> uav_rl::Result<()> {
+        self.recorder.begin(env, episode, step).map_err(|e| sink_error(self.dir, e))
+    }
+
+    #[inline]
+    fn on_step(&mut self, env: &E, step: u64) -> uav_rl::Result<()> {
+        self.recorder.step(env, step).map_err(|e| sink_error(self.dir, e))
+    }
+
     fn on_episode(&mut self, r: &EpisodeRecord) -> uav_rl::Result<()> {
+        self.recorder
+            .end(r.episode, r.step, &episode_values(r, &self.metric_names))
+            .map_err(|e| sink_error(self.dir, e))?;
         let (critic, actor) = match r.last_update {
             Some(u) => (u.critic_loss.to_string(), u.actor_loss.map(|a| a.to_string()).unwrap_or_default()),
             None => (String::new(), String::new()),
@@ -425,7 +481,7 @@ fn stop_flag() -> Arc<AtomicBool> {
     .clone()
 }
 
-fn run_loop<E: Env + Clone + Serialize>(
+pub(crate) fn run_loop<E: Env + Clone + Serialize>(
     dir: &Path,
     config: &RunConfig,
     mut state: TrainState<E>,
@@ -433,10 +489,17 @@ fn run_loop<E: Env + Clone + Serialize>(
     resuming: bool,
 ) -> Result<TrainSummary> {
     let t0 = Instant::now();
+    // The log files are opened before the first step, so that an unwritable directory or
+    // disk is reported now rather than after hours of training.
+    let stem = if resuming { format!("log-from-step-{}", state.step) } else { "log".to_string() };
+    let recorder =
+        Recorder::open(dir, &stem, &config.log, &run_meta(config, "train"), config.log.trajectory_every, false)?;
     write_status(dir, "running", state.step)?;
     let mut observer = RunObserver {
         dir,
         config,
+        recorder,
+        metric_names: state.env.episode_metric_names(),
         metrics: open_csv(
             &dir.join("metrics.csv"),
             &["episode,step,return,length,terminated,success,critic_loss,actor_loss,buffer".to_string()]
@@ -451,14 +514,26 @@ fn run_loop<E: Env + Clone + Serialize>(
         progress: Progress::new(progress, state.step, config.train.total_steps),
         last_eval: None,
     };
-    let complete = trainer::train(&mut state, &config.train, &mut observer)?;
+    let result = trainer::train(&mut state, &config.train, &mut observer);
+    // Whatever happened, the logs are closed with their indexes, so what was recorded
+    // stays readable.
+    let closed = observer.recorder.finish();
+    let complete = result?;
+    closed?;
     observer.progress.finish();
+    observer.metrics.flush()?;
+    observer.evals.flush()?;
+    let final_mean_return = observer.last_eval;
+    drop(observer);
+    if config.log.plots {
+        crate::run_plots::learning_curves(dir)?;
+    }
     write_status(dir, if complete { "complete" } else { "interrupted" }, state.step)?;
     Ok(TrainSummary {
         run_dir: dir.to_path_buf(),
         complete,
         steps: state.step,
-        final_mean_return: observer.last_eval,
+        final_mean_return,
         wall_s: t0.elapsed().as_secs_f64(),
     })
 }
@@ -581,6 +656,11 @@ pub struct EvalOptions {
     pub scenario: Option<String>,
     /// Write every step's info scalars of the first episode to this CSV.
     pub trace: Option<PathBuf>,
+    /// Directory of the evaluation's logs, plots and `summary.json`; `None`:
+    /// `RUN_DIR/eval/<scenario or "default">`.
+    pub out: Option<PathBuf>,
+    /// Write nothing but the trace.
+    pub no_log: bool,
 }
 
 /// Evaluates the policy of the run in `dir` for `episodes` episodes from seed `seed`, on the
@@ -596,10 +676,33 @@ pub fn eval_with(dir: &Path, opts: &EvalOptions) -> Result<EvalSummary> {
     }
     let config = config::load_resolved(&dir.join("config.toml"))?;
     let mut policy = Policy::load(dir).map_err(|e| UsageError::new(e.to_string()))?;
-    with_env!(&config, opts.seed, opts.scenario.as_deref(), |env| eval_env(env, &mut policy, opts))
+    let out = opts.out.clone().unwrap_or_else(|| dir.join("eval").join(opts.scenario.as_deref().unwrap_or("default")));
+    let mut recorder = if opts.no_log {
+        Recorder::none()
+    } else {
+        std::fs::create_dir_all(&out)
+            .map_err(|e| UsageError::new(format!("cannot create the evaluation directory '{}': {e}", out.display())))?;
+        Recorder::open(&out, "log", &config.log, &run_meta(&config, "eval"), 1, config.log.plots)?
+    };
+    let summary =
+        with_env!(&config, opts.seed, opts.scenario.as_deref(), |env| eval_env(env, &mut policy, opts, &mut recorder))?;
+    recorder.finish()?;
+    if !opts.no_log {
+        if let Some(trace) = &recorder.trace {
+            let title = format!("{} {}", config.task, opts.scenario.as_deref().unwrap_or("evaluation"));
+            crate::run_plots::evaluation_plots(&out, trace, &title)?;
+        }
+        uav_rl::policy::write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
+    }
+    Ok(summary)
 }
 
-fn eval_env(mut env: impl Env, policy: &mut Policy, opts: &EvalOptions) -> Result<EvalSummary> {
+fn eval_env(
+    mut env: impl Env,
+    policy: &mut Policy,
+    opts: &EvalOptions,
+    recorder: &mut Recorder,
+) -> Result<EvalSummary> {
     let k = env.shared_agents().max(1);
     let mut obs = vec![0.0; env.observation_space().dim()];
     let mut action = vec![0.0; env.action_space().dim()];
@@ -608,8 +711,11 @@ fn eval_env(mut env: impl Env, policy: &mut Policy, opts: &EvalOptions) -> Resul
     let mut successes = Vec::new();
     let mut per_metric: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let mut trace = opts.trace.as_ref().map(|path| (path.clone(), String::new()));
+    let mut bar = crate::progress::Bar::new(u64::from(opts.episodes), "episodes", true);
+    let mut global_step = 0u64;
     for i in 0..opts.episodes {
         env.reset(Some(opts.seed + u64::from(i)), &ResetOptions::default(), &mut obs)?;
+        recorder.begin(&env, u64::from(i), global_step)?;
         let mut total = 0.0;
         let mut t = 0u64;
         loop {
@@ -625,12 +731,21 @@ fn eval_env(mut env: impl Env, policy: &mut Policy, opts: &EvalOptions) -> Resul
             let out = env.step(&action, &mut obs);
             total += out.reward;
             t += 1;
+            global_step += 1;
+            recorder.step(&env, global_step)?;
             if out.done() {
                 break;
             }
         }
         returns.push(total);
         let info = env.episode_info();
+        let mut values = vec![("return".to_string(), total), ("length".to_string(), t as f64)];
+        if let Some(s) = info.success {
+            values.push(("success".into(), f64::from(u8::from(s))));
+        }
+        values.extend(names.iter().zip(&info.metrics).map(|(n, m)| (n.to_string(), *m)));
+        recorder.end(u64::from(i), global_step, &values)?;
+        bar.inc(format!("return {total:.1}"));
         if let Some(s) = info.success {
             successes.push(s);
         }
@@ -638,6 +753,7 @@ fn eval_env(mut env: impl Env, policy: &mut Policy, opts: &EvalOptions) -> Resul
             m.push(v);
         }
     }
+    bar.finish();
     if let Some((path, text)) = trace {
         uav_rl::policy::write_atomic(&path, text.as_bytes())?;
     }

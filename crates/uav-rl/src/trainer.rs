@@ -183,6 +183,17 @@ impl EvalRecord {
 
 /// What the loop tells the outside world, and how the outside world stops it.
 pub trait TrainObserver<E> {
+    /// A training episode `episode` has just been reset (`env` holds its initial state);
+    /// `step` is the global step count. Called for the episode in progress when a fresh
+    /// run starts, not when a run resumes mid-episode.
+    fn on_episode_start(&mut self, _env: &E, _episode: u64, _step: u64) -> Result<()> {
+        Ok(())
+    }
+    /// The training environment took step number `step` (from 1) and holds the state it
+    /// reached; called before the episode's end is reported.
+    fn on_step(&mut self, _env: &E, _step: u64) -> Result<()> {
+        Ok(())
+    }
     /// A training episode finished.
     fn on_episode(&mut self, _record: &EpisodeRecord) -> Result<()> {
         Ok(())
@@ -318,6 +329,9 @@ pub fn train<E: Env + Clone>(
     let mut td_abs = Vec::new();
     let mut last_update = None;
     let episodes_done = |s: &TrainState<E>| config.max_episodes > 0 && s.episode >= config.max_episodes;
+    if state.episode_len == 0 && !episodes_done(state) && state.step < config.total_steps {
+        observer.on_episode_start(&state.env, state.episode, state.step)?;
+    }
     while state.step < config.total_steps && !episodes_done(state) {
         // Act: uniform random actions until learning starts, then the exploring policy.
         if state.step < config.learning_starts {
@@ -357,6 +371,7 @@ pub fn train<E: Env + Clone>(
         state.step += 1;
         state.episode_return += out.reward;
         state.episode_len += 1;
+        observer.on_step(&state.env, state.step)?;
         if out.done() {
             let info = state.env.episode_info();
             state.buffer.end_episode(&info.metrics);
@@ -375,6 +390,9 @@ pub fn train<E: Env + Clone>(
             state.episode_len = 0;
             state.noise.reset();
             state.env.reset(None, &ResetOptions::default(), &mut state.obs)?;
+            if !episodes_done(state) && state.step < config.total_steps {
+                observer.on_episode_start(&state.env, state.episode, state.step)?;
+            }
         } else {
             std::mem::swap(&mut state.obs, &mut next_obs);
         }

@@ -60,6 +60,7 @@ use uav_dynamics::trajectories::{
 
 use crate::env::{AgentOutcome, Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
 use crate::error::{Result, RlError};
+use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape, ned_to_enu};
 
 /// Observation width of one follower.
 pub const OBS_DIM: usize = 12;
@@ -639,6 +640,48 @@ impl Env for FormationEnv {
 
     fn info(&self) -> &[(&'static str, f64)] {
         &self.info
+    }
+
+    /// The leader's whole path over the episode, sampled every second.
+    fn geometry(&self) -> Geometry {
+        let mut g = Geometry::default();
+        let n = self.config.episode_s.ceil().max(1.0) as usize;
+        let points = (0..=n).map(|k| ned_to_enu(self.leader.path.sample(k as f64).position.into())).collect::<Vec<_>>();
+        g.push("leader_path", Shape::Path { points, closed: false }, [255, 140, 0, 160]);
+        g
+    }
+
+    /// The leader, the four followers (attitude from the heading and pitch of their
+    /// velocity) and the four slots they are to hold; the info scalars.
+    fn telemetry(&self, frame: &mut Frame) {
+        const NAMES: [&str; FOLLOWERS] = ["follower_1", "follower_2", "follower_3", "follower_4"];
+        const SLOTS: [&str; FOLLOWERS] = ["slot_1", "slot_2", "slot_3", "slot_4"];
+        let lp = self.leader_point();
+        frame.sim_time = Some(self.time_s());
+        frame.bodies.push(
+            Body::new("leader", BodyKind::Leader, ned_to_enu(lp.position.into()), 1.5)
+                .with_half_size([2.0, 2.0, 0.4])
+                .with_ned_attitude(0.0, lp.pitch(), lp.heading())
+                .with_velocity(ned_to_enu(lp.velocity.into())),
+        );
+        let slots = self.slots();
+        for i in 0..FOLLOWERS {
+            let x = self.followers[i];
+            let (v, psi, theta) = (x[3], x[4], x[5]);
+            let vel = [v * theta.cos() * psi.cos(), v * theta.cos() * psi.sin(), -v * theta.sin()];
+            frame.bodies.push(
+                Body::new(NAMES[i], BodyKind::Uav, ned_to_enu([x[0], x[1], x[2]]), 1.5)
+                    .with_half_size([2.0, 2.0, 0.4])
+                    .with_ned_attitude(0.0, theta, psi)
+                    .with_velocity(ned_to_enu(vel)),
+            );
+            let slot = slots.slot(i, &lp);
+            frame.bodies.push(
+                Body::new(SLOTS[i], BodyKind::Target, ned_to_enu(slot.position.into()), 0.5)
+                    .with_velocity(ned_to_enu(slot.velocity.into())),
+            );
+        }
+        frame.scalars_from(&self.info);
     }
 
     fn episode_metric_names(&self) -> Vec<&'static str> {

@@ -22,6 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::env::{Env, ResetOptions, Space, StepOutcome};
 use crate::error::{Result, RlError};
+use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape};
 
 /// Gravity (m/s²).
 pub const G: f64 = 10.0;
@@ -128,6 +129,27 @@ impl Env for Pendulum {
 
     fn state(&self) -> Vec<f64> {
         vec![self.th, self.thdot]
+    }
+
+    /// The rod's pivot and its length, in the x-z plane (upright is +z).
+    fn geometry(&self) -> Geometry {
+        let mut g = Geometry::default();
+        g.push("pivot", Shape::Sphere { center: [0.0; 3], radius: 0.05 }, [60, 60, 60, 255]);
+        g
+    }
+
+    /// The rod's tip, drawn as Gymnasium's renderer does (angle from upright,
+    /// counter-clockwise), with the rod turned with it; scalars angle and speed.
+    fn telemetry(&self, frame: &mut Frame) {
+        let (s, c) = self.th.sin_cos();
+        frame.sim_time = Some(f64::from(self.steps) * DT);
+        frame.bodies.push(
+            Body::new("tip", BodyKind::Target, [-L * s, 0.0, L * c], 0.08)
+                .with_euler(0.0, -self.th, 0.0)
+                .with_velocity([-L * c * self.thdot, 0.0, -L * s * self.thdot]),
+        );
+        frame.scalar("theta_rad", self.th);
+        frame.scalar("theta_dot_rad_s", self.thdot);
     }
 
     fn physical_action_bounds(&self) -> (Vec<f32>, Vec<f32>) {

@@ -56,6 +56,7 @@ pub use paths::{Path, Tracking, TrainingPaths};
 
 use crate::env::{Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
 use crate::error::{Result, RlError};
+use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape, ned_to_enu};
 
 /// Which missions an episode flies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -545,6 +546,31 @@ impl Env for PathFollowing {
 
     fn info(&self) -> &[(&'static str, f64)] {
         &self.info
+    }
+
+    /// Every mission of the episode as a path at ground level (the task is planar).
+    fn geometry(&self) -> Geometry {
+        let mut g = Geometry::default();
+        for (i, m) in self.missions.iter().enumerate() {
+            let points = m.waypoints.iter().map(|w| ned_to_enu([w[0], w[1], 0.0])).collect();
+            g.push(format!("mission_{i}"), Shape::Path { points, closed: false }, [120, 120, 120, 255]);
+        }
+        g
+    }
+
+    /// The aircraft at ground level with its heading (the lateral model has no roll or
+    /// pitch state), its ground velocity, and the info scalars.
+    fn telemetry(&self, frame: &mut Frame) {
+        let st = self.aircraft.0.state();
+        let v = self.aircraft.0.ground_velocity_m_s();
+        frame.sim_time = Some(self.decisions as f64 * self.config.decision_dt_s);
+        frame.bodies.push(
+            Body::new("uav", BodyKind::Uav, ned_to_enu([st.north_m, st.east_m, 0.0]), 1.5)
+                .with_half_size([2.0, 2.0, 0.4])
+                .with_ned_attitude(0.0, 0.0, st.x[3])
+                .with_velocity(ned_to_enu([v[0], v[1], 0.0])),
+        );
+        frame.scalars_from(&self.info);
     }
 
     fn episode_metric_names(&self) -> Vec<&'static str> {

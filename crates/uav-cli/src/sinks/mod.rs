@@ -1,0 +1,272 @@
+//! Where telemetry goes: an MCAP file for Foxglove, a Rerun recording, and an in-memory
+//! trace for the PNG plots. Sinks see [`uav_rl::telemetry`] frames only, never a task.
+//!
+//! The [`Recorder`] decides what is logged ([`LogConfig`]): during training, every
+//! episode's metrics always, and the full trajectory (every step's bodies and scalars) of
+//! every `trajectory_every`-th episode; during evaluation, every step of every episode.
+//!
+//! # Clocks
+//!
+//! A recording holds many episodes, each with its own simulated clock from 0. So that a
+//! viewer plays them one after the other instead of on top of each other, every sink uses
+//! the *recording clock*: each logged episode starts [`EPISODE_GAP_S`] after the previous
+//! one ended. The episode's own clock is the scalar `episode_time_s`; the global
+//! environment step and the episode index are timelines (Rerun) or fields (MCAP) too.
+
+pub mod foxglove;
+pub mod mcap;
+pub mod rerun;
+pub mod trace;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use serde::{Deserialize, Serialize};
+use uav_rl::Env;
+use uav_rl::telemetry::{Frame, Geometry};
+
+use crate::error::UsageError;
+
+/// Simulated seconds between two logged episodes on the recording clock.
+pub const EPISODE_GAP_S: f64 = 1.0;
+
+/// What a run logs besides `metrics.csv` (config section `[log]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LogConfig {
+    /// Log the full trajectory of every N-th training episode (episodes 0, N, 2N, ...);
+    /// 0 logs none. Default 50: with it, logging costs under the 10 % of training time
+    /// that a run may spend on it on every task (see `uav bench logging`).
+    pub trajectory_every: u64,
+    /// Write `log.mcap` (Foxglove). Default true.
+    pub mcap: bool,
+    /// Write `log.rrd` (Rerun viewer 0.36). Default true.
+    pub rerun: bool,
+    /// Draw PNG plots into the run directory (learning curves; trajectories and errors of
+    /// evaluations). Default true.
+    pub plots: bool,
+}
+
+impl Default for LogConfig {
+    fn default() -> Self {
+        Self { trajectory_every: 50, mcap: true, rerun: true, plots: true }
+    }
+}
+
+impl LogConfig {
+    /// Nothing but the CSV files.
+    pub fn off() -> Self {
+        Self { trajectory_every: 0, mcap: false, rerun: false, plots: false }
+    }
+}
+
+/// What the files say about the run that wrote them (MCAP metadata, Rerun's recording
+/// properties).
+#[derive(Debug, Clone, Default)]
+pub struct RunMeta {
+    /// Task name.
+    pub task: String,
+    /// Algorithm name (or `eval`).
+    pub algo: String,
+    /// The run's seed.
+    pub seed: u64,
+    /// The resolved config, as TOML.
+    pub config_toml: String,
+    /// What this recording is: `train`, `eval`, ...
+    pub kind: String,
+}
+
+/// One logged episode's opening.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpisodeStart<'a> {
+    /// Episode index within the recording's run.
+    pub episode: u64,
+    /// Global environment step when it starts.
+    pub step: u64,
+    /// Recording clock at its start, s.
+    pub time_s: f64,
+    /// Its static scene.
+    pub geometry: &'a Geometry,
+}
+
+/// A destination of telemetry.
+pub trait Sink {
+    /// A logged episode begins.
+    fn begin_episode(&mut self, start: &EpisodeStart<'_>) -> Result<()>;
+    /// One step of a logged episode (the first frame is the state after `reset`).
+    /// `time_s` is the recording clock.
+    fn frame(&mut self, episode: u64, step: u64, time_s: f64, frame: &Frame) -> Result<()>;
+    /// The logged episode ends (its trajectories can be written whole).
+    fn end_episode(&mut self, episode: u64, step: u64, time_s: f64) -> Result<()>;
+    /// Any episode (logged or not) ended with these figures (return, length, success,
+    /// task metrics).
+    fn episode_metrics(&mut self, episode: u64, step: u64, values: &[(String, f64)]) -> Result<()>;
+    /// Writes everything out and closes the file.
+    fn finish(&mut self) -> Result<()>;
+}
+
+/// The files one recording writes, e.g. `log.mcap` and `log.rrd` for `stem = "log"`.
+pub fn log_paths(dir: &Path, stem: &str) -> (PathBuf, PathBuf) {
+    (dir.join(format!("{stem}.mcap")), dir.join(format!("{stem}.rrd")))
+}
+
+/// Turns telemetry into sink calls, as the [`LogConfig`] asks.
+pub struct Recorder {
+    sinks: Vec<Box<dyn Sink>>,
+    every: u64,
+    frame: Frame,
+    /// The episode being logged, if one is.
+    active: Option<u64>,
+    /// Recording clock at the start of the active episode, s.
+    offset_s: f64,
+    /// Recording clock of the last frame, s.
+    clock_s: f64,
+    /// Frames of the active episode so far.
+    frames: u64,
+    /// Simulated step of a task without a clock, s.
+    dt_fallback: f64,
+    /// The first logged episode's trace, for the plots.
+    pub trace: Option<trace::Trace>,
+    keep_trace: bool,
+}
+
+impl std::fmt::Debug for Recorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder").field("sinks", &self.sinks.len()).field("every", &self.every).finish()
+    }
+}
+
+impl Recorder {
+    /// A recorder that logs nothing (no files).
+    pub fn none() -> Self {
+        Self::with_sinks(Vec::new(), 0, false)
+    }
+
+    fn with_sinks(sinks: Vec<Box<dyn Sink>>, every: u64, keep_trace: bool) -> Self {
+        Self {
+            sinks,
+            every,
+            frame: Frame::default(),
+            active: None,
+            offset_s: 0.0,
+            clock_s: -EPISODE_GAP_S,
+            frames: 0,
+            dt_fallback: 1.0,
+            trace: None,
+            keep_trace,
+        }
+    }
+
+    /// Opens the files of recording `stem` in `dir` (`<stem>.mcap`, `<stem>.rrd`), so that a
+    /// directory that cannot be written fails now, before any training. `every` is the
+    /// trajectory period in episodes (1 logs every episode, 0 none); `keep_trace` keeps the
+    /// first logged episode in memory for plots.
+    pub fn open(dir: &Path, stem: &str, cfg: &LogConfig, meta: &RunMeta, every: u64, keep_trace: bool) -> Result<Self> {
+        let (mcap_path, rrd_path) = log_paths(dir, stem);
+        let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
+        if cfg.mcap {
+            sinks.push(Box::new(mcap::McapSink::create(&mcap_path, meta).map_err(|e| {
+                UsageError::new(format!("cannot write the MCAP log '{}': {e:#}", mcap_path.display()))
+            })?));
+        }
+        if cfg.rerun {
+            sinks.push(Box::new(rerun::RerunSink::create(&rrd_path, meta).map_err(|e| {
+                UsageError::new(format!("cannot write the Rerun recording '{}': {e:#}", rrd_path.display()))
+            })?));
+        }
+        Ok(Self::with_sinks(sinks, every, keep_trace))
+    }
+
+    /// Whether episode `episode` is one whose trajectory is logged.
+    pub fn wants(&self, episode: u64) -> bool {
+        (!self.sinks.is_empty() || self.keep_trace) && self.every > 0 && episode.is_multiple_of(self.every)
+    }
+
+    /// An episode has just been reset: starts logging it if it is one to log.
+    pub fn begin<E: Env + ?Sized>(&mut self, env: &E, episode: u64, step: u64) -> Result<()> {
+        if !self.wants(episode) {
+            self.active = None;
+            return Ok(());
+        }
+        self.begin_scene(env.geometry(), episode, step, |f| env.telemetry(f))
+    }
+
+    /// Starts logging episode `episode` of something that is not an [`Env`] (a planner's
+    /// flight): its scene and its first frame, which `fill` writes.
+    pub fn begin_scene(
+        &mut self,
+        geometry: Geometry,
+        episode: u64,
+        step: u64,
+        fill: impl FnOnce(&mut Frame),
+    ) -> Result<()> {
+        self.active = Some(episode);
+        self.offset_s = self.clock_s + EPISODE_GAP_S;
+        self.frames = 0;
+        let start = EpisodeStart { episode, step, time_s: self.offset_s, geometry: &geometry };
+        for s in &mut self.sinks {
+            s.begin_episode(&start)?;
+        }
+        if self.keep_trace && self.trace.is_none() {
+            self.trace = Some(trace::Trace::new(episode, geometry));
+        }
+        self.record(episode, step, fill)
+    }
+
+    /// A step was taken: logs it when its episode is being logged.
+    #[inline]
+    pub fn step<E: Env + ?Sized>(&mut self, env: &E, step: u64) -> Result<()> {
+        match self.active {
+            Some(episode) => self.record(episode, step, |f| env.telemetry(f)),
+            None => Ok(()),
+        }
+    }
+
+    /// One step of an episode begun with [`Recorder::begin_scene`], written by `fill`.
+    pub fn step_with(&mut self, step: u64, fill: impl FnOnce(&mut Frame)) -> Result<()> {
+        match self.active {
+            Some(episode) => self.record(episode, step, fill),
+            None => Ok(()),
+        }
+    }
+
+    fn record(&mut self, episode: u64, step: u64, fill: impl FnOnce(&mut Frame)) -> Result<()> {
+        self.frame.clear();
+        fill(&mut self.frame);
+        let own = self.frame.sim_time.unwrap_or(self.frames as f64 * self.dt_fallback);
+        self.frame.scalar("episode_time_s", own);
+        self.clock_s = self.offset_s + own;
+        self.frames += 1;
+        for s in &mut self.sinks {
+            s.frame(episode, step, self.clock_s, &self.frame)?;
+        }
+        if let Some(t) = self.trace.as_mut().filter(|t| t.episode == episode) {
+            t.push(own, &self.frame);
+        }
+        Ok(())
+    }
+
+    /// An episode ended with `values` (return, length, ...): every sink gets the figures,
+    /// and a logged episode is closed.
+    pub fn end(&mut self, episode: u64, step: u64, values: &[(String, f64)]) -> Result<()> {
+        if self.active == Some(episode) {
+            for s in &mut self.sinks {
+                s.end_episode(episode, step, self.clock_s)?;
+            }
+            self.active = None;
+        }
+        for s in &mut self.sinks {
+            s.episode_metrics(episode, step, values)?;
+        }
+        Ok(())
+    }
+
+    /// Closes every file.
+    pub fn finish(&mut self) -> Result<()> {
+        for s in &mut self.sinks {
+            s.finish()?;
+        }
+        self.sinks.clear();
+        Ok(())
+    }
+}
