@@ -23,14 +23,17 @@ pub struct LoggingCase {
     pub steps: Option<u64>,
     /// `--episodes` for the run, when the task is budgeted in episodes.
     pub episodes: Option<u64>,
+    /// Further `--set` overrides.
+    pub sets: &'static [&'static str],
 }
 
-/// The default cases: a few thousand steps each, long enough for the first trajectory
-/// and several episodes.
+/// The default cases: each task's default training settings on a budget of seconds to a
+/// minute, with learning on for most of it (Pendulum's learning starts earlier than its
+/// default 10,000 steps so that the short run learns as a long one does).
 pub const CASES: &[LoggingCase] = &[
-    LoggingCase { task: "pendulum", steps: Some(4_000), episodes: None },
-    LoggingCase { task: "path-following", steps: None, episodes: Some(100) },
-    LoggingCase { task: "formation", steps: None, episodes: Some(60) },
+    LoggingCase { task: "pendulum", steps: Some(5_000), episodes: None, sets: &["train.learning_starts=1000"] },
+    LoggingCase { task: "path-following", steps: None, episodes: Some(200), sets: &[] },
+    LoggingCase { task: "formation", steps: None, episodes: Some(100), sets: &[] },
 ];
 
 /// One measured variant.
@@ -98,6 +101,7 @@ pub fn logging(
                 // are switched off so the difference is the logging alone.
                 sets: ["train.eval_every=0", "train.checkpoint_every=0"]
                     .iter()
+                    .chain(case.sets.iter())
                     .chain(sets.iter())
                     .map(|s| s.to_string())
                     .collect(),

@@ -43,8 +43,67 @@ pub struct RerunSink {
     rec: Option<RecordingStream>,
     markers: BTreeSet<String>,
     trajectories: BTreeMap<String, (Vec<[f32; 3]>, [u8; 4])>,
-    /// Entity paths of `metrics/<name>`, built once per name.
-    scalar_paths: BTreeMap<String, String>,
+    /// The logged episode's steps not yet sent, per body and per scalar.
+    poses: BTreeMap<String, PoseColumns>,
+    series: BTreeMap<String, ScalarColumns>,
+    /// Frames in those buffers.
+    buffered: usize,
+}
+
+/// Frames buffered before they are sent as columns: one chunk per entity instead of one
+/// row per step and entity, which is what makes logging every step cheap. It also bounds
+/// what a crash can lose to this many steps.
+const FLUSH_FRAMES: usize = 2_000;
+
+/// One body's buffered poses.
+struct PoseColumns {
+    path: String,
+    color: [u8; 4],
+    time_s: Vec<f64>,
+    step: Vec<i64>,
+    translation: Vec<[f32; 3]>,
+    quaternion: Vec<rerun::Quaternion>,
+}
+
+impl PoseColumns {
+    fn new(path: String, color: [u8; 4]) -> Self {
+        Self { path, color, time_s: Vec::new(), step: Vec::new(), translation: Vec::new(), quaternion: Vec::new() }
+    }
+
+    fn push(&mut self, t: f64, step: u64, p: [f32; 3], q: [f32; 4]) {
+        self.time_s.push(t);
+        self.step.push(step as i64);
+        self.translation.push(p);
+        self.quaternion.push(rerun::Quaternion::from_xyzw(q));
+    }
+}
+
+/// One scalar's buffered values.
+struct ScalarColumns {
+    path: String,
+    time_s: Vec<f64>,
+    step: Vec<i64>,
+    value: Vec<f64>,
+}
+
+impl ScalarColumns {
+    fn new(path: String) -> Self {
+        Self { path, time_s: Vec::new(), step: Vec::new(), value: Vec::new() }
+    }
+
+    fn push(&mut self, t: f64, step: u64, v: f64) {
+        self.time_s.push(t);
+        self.step.push(step as i64);
+        self.value.push(v);
+    }
+}
+
+fn indexes(time_s: &[f64], step: &[i64], episode: u64) -> [rerun::TimeColumn; 3] {
+    [
+        rerun::TimeColumn::new_duration_secs("sim_time", time_s.iter().copied()),
+        rerun::TimeColumn::new_sequence("step", step.iter().copied()),
+        rerun::TimeColumn::new_sequence("episode", std::iter::repeat_n(episode as i64, step.len())),
+    ]
 }
 
 impl std::fmt::Debug for RerunSink {
@@ -86,12 +145,38 @@ impl RerunSink {
             rec: Some(rec),
             markers: BTreeSet::new(),
             trajectories: BTreeMap::new(),
-            scalar_paths: BTreeMap::new(),
+            poses: BTreeMap::new(),
+            series: BTreeMap::new(),
+            buffered: 0,
         })
     }
 
     fn rec(&self) -> Result<&RecordingStream> {
         self.rec.as_ref().context("the Rerun recording is already closed")
+    }
+
+    /// Sends the buffered steps as columns and keeps each body's path for its trajectory.
+    fn flush_columns(&mut self, episode: u64) -> Result<()> {
+        let rec = self.rec.as_ref().context("the Rerun recording is already closed")?;
+        for p in self.poses.values_mut().filter(|p| !p.step.is_empty()) {
+            let name = p.path.rsplit('/').next().unwrap_or_default().to_string();
+            self.trajectories.entry(name).or_insert_with(|| (Vec::new(), p.color)).0.extend_from_slice(&p.translation);
+            let columns = rerun::Transform3D::update_fields()
+                .with_many_translation(std::mem::take(&mut p.translation))
+                .with_many_quaternion(std::mem::take(&mut p.quaternion))
+                .columns_of_unit_batches()?;
+            rec.send_columns(p.path.as_str(), indexes(&p.time_s, &p.step, episode), columns)?;
+            p.time_s.clear();
+            p.step.clear();
+        }
+        for c in self.series.values_mut().filter(|c| !c.step.is_empty()) {
+            let columns = rerun::Scalars::new(std::mem::take(&mut c.value)).columns_of_unit_batches()?;
+            rec.send_columns(c.path.as_str(), indexes(&c.time_s, &c.step, episode), columns)?;
+            c.time_s.clear();
+            c.step.clear();
+        }
+        self.buffered = 0;
+        Ok(())
     }
 
     fn set_time(&self, episode: u64, step: u64, time_s: f64) -> Result<()> {
@@ -147,46 +232,44 @@ impl Sink for RerunSink {
     }
 
     fn frame(&mut self, episode: u64, step: u64, time_s: f64, frame: &Frame) -> Result<()> {
-        self.set_time(episode, step, time_s)?;
-        let rec = self.rec.as_ref().context("the Rerun recording is already closed")?;
         for b in &frame.bodies {
-            let path = format!("world/bodies/{}", part(&b.name));
-            let q = b.orientation;
-            rec.log(
-                path.as_str(),
-                &rerun::Transform3D::from_translation_rotation(
-                    v3(b.position),
-                    rerun::Quaternion::from_xyzw([q[0] as f32, q[1] as f32, q[2] as f32, q[3] as f32]),
-                ),
-            )?;
             if !self.markers.contains(b.name.as_ref()) {
-                rec.log_static(
-                    format!("{path}/marker"),
+                self.rec()?.log_static(
+                    format!("world/bodies/{}/marker", part(&b.name)),
                     &rerun::Boxes3D::from_half_sizes([v3(b.half_size)]).with_colors([color(b.kind.color())]),
                 )?;
                 self.markers.insert(b.name.to_string());
             }
-            match self.trajectories.get_mut(b.name.as_ref()) {
-                Some((pts, _)) => pts.push(v3(b.position)),
+            let q = b.orientation;
+            let quat = [q[0] as f32, q[1] as f32, q[2] as f32, q[3] as f32];
+            match self.poses.get_mut(b.name.as_ref()) {
+                Some(p) => p.push(time_s, step, v3(b.position), quat),
                 None => {
-                    self.trajectories.insert(b.name.to_string(), (vec![v3(b.position)], b.kind.color()));
+                    let mut p = PoseColumns::new(format!("world/bodies/{}", part(&b.name)), b.kind.color());
+                    p.push(time_s, step, v3(b.position), quat);
+                    self.poses.insert(b.name.to_string(), p);
                 }
             }
         }
         for (name, v) in &frame.scalars {
-            let path = match self.scalar_paths.get(name.as_ref()) {
-                Some(p) => p,
+            match self.series.get_mut(name.as_ref()) {
+                Some(c) => c.push(time_s, step, *v),
                 None => {
-                    self.scalar_paths.insert(name.to_string(), format!("metrics/{}", part(name)));
-                    &self.scalar_paths[name.as_ref()]
+                    let mut c = ScalarColumns::new(format!("metrics/{}", part(name)));
+                    c.push(time_s, step, *v);
+                    self.series.insert(name.to_string(), c);
                 }
-            };
-            rec.log(path.as_str(), &rerun::Scalars::single(*v))?;
+            }
+        }
+        self.buffered += 1;
+        if self.buffered >= FLUSH_FRAMES {
+            self.flush_columns(episode)?;
         }
         Ok(())
     }
 
     fn end_episode(&mut self, episode: u64, step: u64, time_s: f64) -> Result<()> {
+        self.flush_columns(episode)?;
         self.set_time(episode, step, time_s)?;
         let rec = self.rec()?;
         for (name, (pts, c)) in &self.trajectories {
