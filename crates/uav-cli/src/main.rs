@@ -893,7 +893,7 @@ fn ftc_eval_command(dir: &std::path::Path, fault: Option<&str>, json: bool) -> a
 
 fn ftc_reproduce_command(args: ReproduceArgs, out: PathBuf, jobs: usize) -> anyhow::Result<()> {
     let opts = uav_cli::ftc::ReproduceOptions {
-        seeds: parse_seeds(args.seeds.as_deref().unwrap_or("0"))?,
+        seeds: parse_seeds(args.seeds.as_deref().unwrap_or("0..3"))?,
         episodes: args.episodes,
         out,
         jobs,

@@ -49,7 +49,8 @@ impl ChannelStats {
             self.sum_sq_late += e * e;
             self.n_late += 1;
         }
-        self.out_now = !(a <= band);
+        // A NaN error counts as outside the band.
+        self.out_now = a.is_nan() || a > band;
         if self.out_now && t >= fault_s - 1e-9 {
             self.last_out_s = Some(t);
         }

@@ -1,0 +1,136 @@
+//! End to end: the fault-tolerant controllers of chapter 5 through `uav train ftc`,
+//! `uav eval RUN_DIR --fault ...` and `uav reproduce fig-5.3`, run as processes at a tiny
+//! budget (episodes of 15 s, two of them per agent).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::{fails_with, ok};
+
+fn scratch(name: &str) -> PathBuf {
+    common::scratch("ftc_cli", name)
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const TINY: [&str; 12] = [
+    "--episodes",
+    "2",
+    "--set",
+    "ftc.episode_steps=300",
+    "--set",
+    "ftc.faults.healthy_episodes=1",
+    "--set",
+    "train.learning_starts=100",
+    "--set",
+    "train.eval_every=0",
+    "--set",
+    "train.eval_episodes=1",
+];
+
+fn train(dir: &Path, seed: &str, extra: &[&str]) {
+    let mut args = vec!["train", "ftc", "--algo", "sac", "--seed", seed, "--quiet", "--out", s(dir)];
+    args.extend_from_slice(&TINY);
+    args.extend_from_slice(extra);
+    let stdout = ok(&args);
+    assert!(stdout.contains(s(dir)), "{stdout}");
+}
+
+fn bytes(p: PathBuf) -> Vec<u8> {
+    std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn same_seed_same_policy_bytes_for_both_agents() {
+    let (a, b, c) = (scratch("det_a"), scratch("det_b"), scratch("det_c"));
+    train(&a, "3", &[]);
+    train(&b, "3", &[]);
+    train(&c, "4", &[]);
+    for axis in ["lon", "lat"] {
+        let pa = bytes(a.join(axis).join("policy.safetensors"));
+        assert_eq!(pa, bytes(b.join(axis).join("policy.safetensors")), "{axis}");
+        assert_ne!(pa, bytes(c.join(axis).join("policy.safetensors")), "{axis}");
+        assert!(std::fs::read_to_string(a.join(axis).join("status.json")).unwrap().contains("complete"));
+    }
+    let marker = std::fs::read_to_string(a.join("ftc.json")).unwrap();
+    assert!(marker.contains("\"robust_terms\":true"), "{marker}");
+}
+
+#[test]
+fn eval_prints_every_channel_for_sac_and_pid() {
+    let dir = scratch("eval");
+    train(&dir, "0", &[]);
+    for fault in ["none", "loe", "rudder-stuck", "aileron:loe=0.5+rudder:stuck=2"] {
+        let out = ok(&["eval", s(&dir), "--fault", fault, "--json"]);
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["fault"], fault);
+        let rows = v["rows"].as_array().unwrap();
+        assert_eq!(rows.len(), 6, "{out}");
+        for (i, r) in rows.iter().enumerate() {
+            assert_eq!(r["channel"], ["psi", "phi", "h"][i % 3]);
+            assert_eq!(r["controller"], if i < 3 { "sac" } else { "pid" });
+            for key in ["rmse", "max_error", "max_after_fault", "rmse_late", "recovery_s"] {
+                let x = r[key].as_f64().unwrap_or_else(|| panic!("{key} in {r}"));
+                assert!(x.is_finite() && x >= 0.0, "{key} {x}");
+            }
+            assert!(r["max_error"].as_f64().unwrap() >= r["max_after_fault"].as_f64().unwrap());
+        }
+    }
+    let text = ok(&["eval", s(&dir), "--fault", "loe"]);
+    assert!(text.contains("recovery") && text.contains("psi") && text.contains("pid"), "{text}");
+    // A sub-run is an ordinary run; its scenario is a fault.
+    let text = ok(&["eval", s(&dir.join("lat")), "--scenario", "rudder-stuck", "--episodes", "1"]);
+    assert!(text.contains("rmse_psi_deg"), "{text}");
+}
+
+#[test]
+fn the_ablation_leaves_the_robust_terms_out() {
+    let dir = scratch("ablation");
+    train(&dir, "0", &["--robust-terms", "false"]);
+    for (axis, dim) in [("lon", 6), ("lat", 9)] {
+        let meta: serde_json::Value = serde_json::from_slice(&bytes(dir.join(axis).join("policy.json"))).unwrap();
+        assert_eq!(meta["obs_dim"], dim, "{axis}");
+    }
+    let out = ok(&["eval", s(&dir), "--json"]);
+    assert!(out.contains("\"controller\":\"sac-no-robust\""), "{out}");
+}
+
+#[test]
+fn bad_input_exits_2_with_a_clear_message() {
+    let dir = scratch("bad");
+    train(&dir, "0", &[]);
+    fails_with(&["eval", s(&dir), "--fault", "engine-fire"], &["unknown fault", "rudder-stuck"]);
+    fails_with(&["eval", s(&dir), "--fault", "flap:stuck=5"], &["\"flap\"", "no such actuator", "aileron"]);
+    fails_with(&["eval", s(&dir), "--fault", "rudder:loe=2"], &["bad value", "[0, 1]"]);
+    fails_with(&["train", "pendulum", "--robust-terms", "false"], &["--robust-terms", "ftc-lon", "pendulum"]);
+    fails_with(
+        &["train", "ftc", "--set", "ftc.faults.custom=[{actuator = \"flap\", kind = \"stuck\", value = 1.0}]"],
+        &["ftc.faults.custom[0].actuator", "elevator, throttle, aileron, rudder"],
+    );
+    // --fault on a run that is not a fault-tolerant controller.
+    fails_with(&["eval", s(&dir.join("lon")), "--fault", "loe"], &["ftc.json"]);
+    fails_with(&["reproduce", "fig-5.3", "--episodes", "0", "--out", s(&scratch("bad_repro"))], &["--episodes"]);
+}
+
+#[test]
+fn reproduce_writes_the_figures_and_quotes_the_thesis() {
+    let out_dir = scratch("repro");
+    let mut args = vec!["reproduce", "fig-5.3", "--episodes", "2", "--jobs", "2", "--out", s(&out_dir)];
+    for set in ["ftc.episode_steps=300", "train.learning_starts=100", "train.eval_every=0", "train.eval_episodes=1"] {
+        args.extend_from_slice(&["--set", set]);
+    }
+    let text = ok(&args);
+    assert!(text.contains("thesis: Fig. 5.4") && text.contains("after it (RMSE late) better"), "{text}");
+    for f in ["fig-5.3.png", "fig-5.4.png", "fig-5.5.png", "fig-5.6.png", "fig-5.3-summary.csv", "summary.json"] {
+        assert!(out_dir.join(f).is_file(), "{f}");
+    }
+    let csv = std::fs::read_to_string(out_dir.join("fig-5.3-summary.csv")).unwrap();
+    // 3 scenarios x (2 variants + PID) x 3 channels.
+    assert_eq!(csv.lines().count(), 1 + 27, "{csv}");
+    // A second run reuses every complete run.
+    let again = ok(&args);
+    assert!(again.contains("every run was reused"), "{again}");
+}
