@@ -111,7 +111,9 @@ pub fn evaluation_plots(dir: &Path, trace: &Trace, title: &str) -> Result<Vec<Pa
             top.push(Series { label: item.name.to_string(), points: p, band: None });
         }
     }
-    for (name, _, samples) in &trace.bodies {
+    // Targets (formation slots, goals) sit on top of the bodies that reach them; drawing
+    // them too only doubles every line.
+    for (name, _, samples) in trace.bodies.iter().filter(|(_, k, _)| *k != uav_rl::telemetry::BodyKind::Target) {
         top.push(Series {
             label: name.clone(),
             points: samples.iter().map(|(_, p)| (p[0], p[1])).collect(),

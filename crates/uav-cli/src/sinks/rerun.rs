@@ -13,8 +13,9 @@
 //! | `log/episodes` | `TextLog` | each logged episode's start and end |
 //! | `run/config` | `TextDocument` | once: the resolved config |
 //!
-//! Timelines: `sim_time` (the recording clock of [`super`], seconds), `step` (global
-//! environment step) and `episode`. Each episode's trajectory has its own entity, so the
+//! Timelines: `step` (global environment step, the default one: every entity, per-step or
+//! per-episode, has it), `sim_time` (the recording clock of [`super`], seconds; logged steps
+//! only) and `episode`. Each episode's trajectory has its own entity, so the
 //! 3-D view tells episodes apart and shows how the paths changed over training. A default
 //! blueprint puts the 3-D view beside the two time-series views.
 
@@ -139,7 +140,7 @@ impl RerunSink {
             ])
             .into(),
         ]))
-        .with_time_panel(TimePanel::new().with_timeline("sim_time"));
+        .with_time_panel(TimePanel::new().with_timeline("step"));
         blueprint.send(&rec, BlueprintActivation { make_active: true, make_default: true })?;
         Ok(Self {
             rec: Some(rec),
