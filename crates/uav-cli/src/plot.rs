@@ -170,6 +170,98 @@ pub fn moving_average(values: &[f64], window: usize) -> Vec<f64> {
     out
 }
 
+/// One group of stacked bars (e.g. one controller), its segments bottom to top.
+#[derive(Debug, Clone, Default)]
+pub struct BarGroup {
+    /// Label under the bar.
+    pub label: String,
+    /// Segment heights, in the order of the chart's segment names.
+    pub segments: Vec<f64>,
+}
+
+/// One chart of stacked bars.
+#[derive(Debug, Clone, Default)]
+pub struct BarPanel {
+    /// Title above the chart.
+    pub title: String,
+    /// Y-axis label.
+    pub y_label: String,
+    /// Names of the segments (the legend), bottom to top.
+    pub segment_names: Vec<String>,
+    /// The bars, left to right.
+    pub groups: Vec<BarGroup>,
+    /// Top of the y axis.
+    pub y_max: f64,
+}
+
+/// Draws stacked bar charts side by side (like the thesis's landing success figures) into
+/// a PNG at `path`, through a temporary file and a rename.
+pub fn write_bars_png(path: &Path, panels: &[BarPanel], width: u32, height: u32) -> Result<()> {
+    register_font();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "bars.png".into());
+    let tmp = path.with_file_name(format!(".{name}.partial.png"));
+    {
+        let root = BitMapBackend::new(&tmp, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        for (panel, area) in panels.iter().zip(areas) {
+            let n = panel.groups.len().max(1);
+            let labels: Vec<String> = panel.groups.iter().map(|g| g.label.clone()).collect();
+            let mut chart = ChartBuilder::on(&area)
+                .caption(&panel.title, (FAMILY, 18))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), 0.0..panel.y_max)
+                .map_err(|e| anyhow!("{e}"))?;
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .x_labels(n)
+                .x_label_formatter(&|x| {
+                    let i = x.round();
+                    if (x - i).abs() < 1e-6 && i >= 0.0 {
+                        labels.get(i as usize).cloned().unwrap_or_default()
+                    } else {
+                        String::new()
+                    }
+                })
+                .y_desc(&panel.y_label)
+                .label_style((FAMILY, 13))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(|e| anyhow!("{e}"))?;
+            for (k, seg) in panel.segment_names.iter().enumerate() {
+                let color = COLORS[k % COLORS.len()];
+                let rects: Vec<Rectangle<(f64, f64)>> = panel
+                    .groups
+                    .iter()
+                    .enumerate()
+                    .map(|(i, g)| {
+                        let base: f64 = g.segments.iter().take(k).sum();
+                        let top = base + g.segments.get(k).copied().unwrap_or(0.0);
+                        Rectangle::new([(i as f64 - 0.3, base), (i as f64 + 0.3, top)], color.filled())
+                    })
+                    .collect();
+                chart
+                    .draw_series(rects)
+                    .map_err(|e| anyhow!("{e}"))?
+                    .label(seg.clone())
+                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled()));
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK.mix(0.3))
+                .label_font((FAMILY, 13))
+                .draw()
+                .map_err(|e| anyhow!("{e}"))?;
+        }
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -33,6 +33,11 @@ pub struct Td3Config {
     pub target_noise: f32,
     /// Clip of the smoothing noise. Default 0.5.
     pub target_noise_clip: f32,
+    /// TD3+BC's α (Fujimoto and Gu, 2021): when above zero the actor minimises
+    /// `−(α / mean|Q1|) Q1(s, mu(s)) + |mu(s) − a|²`, `a` the replayed action, which keeps
+    /// the policy near the behaviour it learns from (the landing task's polishing of a
+    /// cloned actor). Default 0: plain TD3.
+    pub bc_weight: f32,
 }
 
 impl Default for Td3Config {
@@ -47,6 +52,7 @@ impl Default for Td3Config {
             policy_delay: 2,
             target_noise: 0.2,
             target_noise_clip: 0.5,
+            bc_weight: 0.0,
         }
     }
 }
@@ -126,6 +132,18 @@ impl Td3 {
         }
     }
 
+    /// A learner whose actor (and actor target) start as `actor`, e.g. one cloned from
+    /// demonstrations, with freshly initialised critics (TILT's step 2, Algorithm 5).
+    pub fn with_actor(config: Td3Config, actor: Mlp, rng: &mut impl rand::Rng) -> Self {
+        let (obs_dim, act_dim) = (actor.inputs(), actor.outputs());
+        let mut td3 = Self::new(config, obs_dim, act_dim, rng);
+        td3.actor_opt =
+            Adam::new(AdamConfig { lr: td3.config.actor_lr, ..AdamConfig::default() }, actor.params().len());
+        td3.actor_target = actor.clone();
+        td3.actor = actor;
+        td3
+    }
+
     /// Gradient updates done so far.
     pub fn updates(&self) -> u64 {
         self.updates
@@ -145,6 +163,20 @@ impl Td3 {
 
     /// One TD3 update on a sampled batch (lines 8-15 of Algorithm 4).
     pub fn update(&mut self, batch: &Batch, rng: &mut impl rand::Rng) -> Td3Losses {
+        self.update_with(batch, rng, true)
+    }
+
+    /// A critic-only update: the critics regress toward the clipped double-Q target of the
+    /// current actor, which stays as it is (so does its target), and the critic targets
+    /// follow the critics. Used to fit fresh critics to a given actor before its own
+    /// updates start; the update counter does not advance.
+    pub fn update_critics(&mut self, batch: &Batch, rng: &mut impl rand::Rng) -> f32 {
+        let l = self.update_with(batch, rng, false);
+        self.updates -= 1;
+        l.critic
+    }
+
+    fn update_with(&mut self, batch: &Batch, rng: &mut impl rand::Rng, train_actor: bool) -> Td3Losses {
         let n = batch.len;
         let (od, ad) = (self.obs_dim, self.act_dim);
         let c = &self.config;
@@ -196,7 +228,7 @@ impl Td3 {
         // Delayed policy update: every `policy_delay` critic updates, ascend Q1(s, mu(s)),
         // then move every target network toward its online network.
         let mut actor_loss = None;
-        if self.updates.is_multiple_of(u64::from(c.policy_delay.max(1))) {
+        if train_actor && self.updates.is_multiple_of(u64::from(c.policy_delay.max(1))) {
             self.actor.forward(&batch.obs, n, &mut s.tape_a);
             concat_rows(&batch.obs, od, s.tape_a.output(), ad, n, &mut s.critic_in);
             self.critics[0].forward(&s.critic_in, n, &mut s.tape_q);
@@ -209,12 +241,29 @@ impl Td3 {
             for r in 0..n {
                 s.d_action.extend_from_slice(&s.d_in[r * (od + ad) + od..(r + 1) * (od + ad)]);
             }
+            if c.bc_weight > 0.0 {
+                let mean_abs_q = (s.tape_q.output().iter().map(|q| q.abs()).sum::<f32>() / n as f32).max(1e-6);
+                let lambda = c.bc_weight / mean_abs_q;
+                let pi = s.tape_a.output();
+                let mut sq = 0.0;
+                for (i, d) in s.d_action.iter_mut().enumerate() {
+                    let diff = pi[i] - batch.actions[i];
+                    sq += diff * diff;
+                    *d = lambda * *d + 2.0 * diff / n as f32;
+                }
+                actor_loss = actor_loss.map(|l| lambda * l + sq / n as f32);
+            }
             s.grad_a.clear();
             s.grad_a.resize(self.actor.params().len(), 0.0);
             self.actor.backward(&batch.obs, &mut s.tape_a, &s.d_action, Some(&mut s.grad_a), None);
             self.actor_opt.step(self.actor.params_mut(), &s.grad_a);
 
             self.actor_target.soft_update_from(&self.actor, c.tau);
+            for k in 0..2 {
+                self.critic_targets[k].soft_update_from(&self.critics[k], c.tau);
+            }
+        }
+        if !train_actor {
             for k in 0..2 {
                 self.critic_targets[k].soft_update_from(&self.critics[k], c.tau);
             }

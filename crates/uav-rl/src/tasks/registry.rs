@@ -4,7 +4,7 @@
 use crate::env::Env;
 use crate::error::{Result, RlError};
 use crate::tasks::ftc::{Axis, FtcEnv};
-use crate::tasks::{FormationEnv, PathFollowing, Pendulum};
+use crate::tasks::{FormationEnv, Landing, PathFollowing, Pendulum};
 
 /// An environment behind a pointer, sendable to another thread (a Python binding releases
 /// the GIL while it steps, a sweep runs one per core).
@@ -42,6 +42,12 @@ pub const TASKS: &[TaskSpec] = &[
         gym_id: "uav/Formation-v0",
         max_episode_steps: None,
         summary: "four followers hold a triangle behind a leader (section 4.2); the joint observation is 4 x 12, the action 4 x 3",
+    },
+    TaskSpec {
+        name: "landing",
+        gym_id: "uav/Landing-v0",
+        max_episode_steps: Some(300),
+        summary: "a quadrotor lands on a shuttling or circling platform (section 4.3): accelerations through the cascaded controller",
     },
     TaskSpec {
         name: "ftc-lon",
@@ -88,6 +94,7 @@ pub fn make(name: &str, config: &serde_json::Value, seed: u64) -> Result<BoxedEn
         }
         "path-following" => Ok(Box::new(PathFollowing::new(parse_config("path-following", config)?, seed)?)),
         "formation" => Ok(Box::new(FormationEnv::new(parse_config("formation", config)?, seed)?)),
+        "landing" => Ok(Box::new(Landing::new(parse_config("landing", config)?, seed)?)),
         "ftc-lon" => Ok(Box::new(FtcEnv::new(Axis::Lon, parse_config("ftc-lon", config)?, seed)?)),
         "ftc-lat" => Ok(Box::new(FtcEnv::new(Axis::Lat, parse_config("ftc-lat", config)?, seed)?)),
         other => Err(RlError::Internal(format!("task {other} is listed but not built"))),
