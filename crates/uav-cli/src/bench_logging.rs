@@ -108,8 +108,11 @@ pub fn logging(
                 ..Overrides::default()
             };
             let t0 = Instant::now();
-            let summary =
-                run::train_new(case.task, &o, &TrainOptions { out: Some(dir.clone()), force: true, progress: false })?;
+            let summary = run::train_new(
+                case.task,
+                &o,
+                &TrainOptions { out: Some(dir.clone()), force: true, progress: false, bar: None },
+            )?;
             let wall_s = t0.elapsed().as_secs_f64();
             if variant == "off" {
                 baseline = wall_s;

@@ -208,34 +208,37 @@ pub fn reproduce_table_4_1(opts: &Options) -> Result<Report> {
         config::resolve("formation", &overrides(a, b, s)?)?;
     }
     let t0 = Instant::now();
+    let bars = crate::progress::RunBars::new(jobs.len(), opts.progress);
     let results = crate::parallel::run(
         &jobs,
         opts.jobs,
-        |_, &(algo, buffer, seed)| -> Result<(PathBuf, f64, u64)> {
+        |i, &(algo, buffer, seed)| -> Result<(PathBuf, f64, u64)> {
             let o = overrides(algo, buffer, seed)?;
             let dir = opts.out.join("runs").join(format!("{algo}-{buffer}__{seed}"));
             if run::is_complete_with(&dir, &config::to_toml(&config::resolve("formation", &o)?)) {
                 return Ok((dir, 0.0, 0));
             }
-            let s = run::train_new("formation", &o, &TrainOptions { out: Some(dir), force: true, progress: false })?;
+            let bar = bars.run_bar(i, &format!("{algo}+{buffer} seed {seed}"));
+            let s =
+                run::train_new("formation", &o, &TrainOptions { out: Some(dir), force: true, progress: false, bar })?;
             Ok((s.run_dir, s.wall_s, s.steps))
         },
         |i, r| {
-            if opts.progress {
-                let (algo, buffer, seed) = jobs[i];
-                match r {
-                    Ok((_, wall, steps)) if *wall > 0.0 => eprintln!(
-                        "[{:>6.0} s] {algo} + {buffer} seed {seed}: {} episodes, {steps} steps in {wall:.1} s ({:.0} steps/s)",
-                        t0.elapsed().as_secs_f64(),
-                        opts.cases * opts.episodes_per_case,
-                        *steps as f64 / wall
-                    ),
-                    Ok(_) => eprintln!("{algo} + {buffer} seed {seed}: complete run reused"),
-                    Err(e) => eprintln!("{algo} + {buffer} seed {seed}: failed: {e:#}"),
-                }
-            }
+            let (algo, buffer, seed) = jobs[i];
+            let line = match r {
+                Ok((_, wall, steps)) if *wall > 0.0 => format!(
+                    "[{:>6.0} s] {algo} + {buffer} seed {seed}: {} episodes, {steps} steps in {wall:.1} s ({:.0} steps/s)",
+                    t0.elapsed().as_secs_f64(),
+                    opts.cases * opts.episodes_per_case,
+                    *steps as f64 / wall
+                ),
+                Ok(_) => format!("{algo} + {buffer} seed {seed}: complete run reused"),
+                Err(e) => format!("{algo} + {buffer} seed {seed}: failed: {e:#}"),
+            };
+            bars.done(i, &line);
         },
     );
+    bars.finish();
     let mut runs = Vec::new();
     for (&(algo, buffer, seed), r) in jobs.iter().zip(results) {
         let (dir, wall_s, steps) = r?;

@@ -153,7 +153,7 @@ pub fn train(overrides: &Overrides, opts: &TrainOptions) -> Result<TrainReport> 
         std::fs::remove_dir_all(&dir).with_context(|| format!("cannot clear {}", dir.display()))?;
     }
     write_marker(&dir, robust, lon_cfg.seed)?;
-    let sub = |name: &str| TrainOptions { out: Some(dir.join(name)), force: true, progress: opts.progress };
+    let sub = |name: &str| TrainOptions { out: Some(dir.join(name)), force: true, progress: opts.progress, bar: None };
     let lon = run::train_new("ftc-lon", overrides, &sub("lon"))?;
     let lat = run::train_new("ftc-lat", overrides, &sub("lat"))?;
     Ok(TrainReport { run_dir: dir, lon, lat })
@@ -528,8 +528,11 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<Report> {
             let (wall_s, steps) = if run::is_complete_with(&dir, &text) {
                 (0.0, 0)
             } else {
-                let s =
-                    run::train_new(&task, &o, &TrainOptions { out: Some(dir.clone()), force: true, progress: false })?;
+                let s = run::train_new(
+                    &task,
+                    &o,
+                    &TrainOptions { out: Some(dir.clone()), force: true, progress: false, bar: None },
+                )?;
                 (s.wall_s, s.steps)
             };
             Ok(TrainedRun { variant: variant.into(), seed, axis: axis.into(), run_dir: dir, wall_s, steps })

@@ -488,7 +488,7 @@ fn train_command(args: TrainArgs) -> anyhow::Result<()> {
                     None => args.sets,
                 },
             };
-            let opts = TrainOptions { out: args.out, force: args.force, progress: !args.quiet };
+            let opts = TrainOptions { out: args.out, force: args.force, progress: !args.quiet, bar: None };
             if landing {
                 uav_cli::landing::train(&overrides, args.tilt.as_deref(), &opts)?
             } else {
@@ -872,7 +872,7 @@ fn ftc_train_command(args: TrainArgs) -> anyhow::Result<()> {
             None => args.sets,
         },
     };
-    let opts = TrainOptions { out: args.out, force: args.force, progress: !args.quiet };
+    let opts = TrainOptions { out: args.out, force: args.force, progress: !args.quiet, bar: None };
     let r = uav_cli::ftc::train(&overrides, &opts)?;
     for (name, s) in [("lon", &r.lon), ("lat", &r.lat)] {
         eprintln!("trained the {name} agent: {} steps in {:.1} s", s.steps, s.wall_s);

@@ -111,10 +111,11 @@ pub fn reproduce_fig_4_4(opts: &Options) -> Result<Report> {
         .map_err(|e| UsageError::new(format!("cannot create '{}': {e}", opts.out.display())))?;
     let jobs: Vec<(&str, u64)> = ALGOS.iter().flat_map(|a| opts.seeds.iter().map(move |s| (*a, *s))).collect();
     let t0 = Instant::now();
+    let bars = crate::progress::RunBars::new(jobs.len(), opts.progress);
     let results = crate::parallel::run(
         &jobs,
         opts.jobs,
-        |_, &(algo, seed)| -> Result<(PathBuf, f64, u64)> {
+        |i, &(algo, seed)| -> Result<(PathBuf, f64, u64)> {
             let overrides = Overrides {
                 algo: Some(algo.into()),
                 seed: Some(seed),
@@ -126,29 +127,30 @@ pub fn reproduce_fig_4_4(opts: &Options) -> Result<Report> {
             if run::is_complete_with(&dir, &text) {
                 return Ok((dir, 0.0, 0));
             }
+            let bar = bars.run_bar(i, &format!("{algo} seed {seed}"));
             let s = run::train_new(
                 "path-following",
                 &overrides,
-                &TrainOptions { out: Some(dir), force: true, progress: false },
+                &TrainOptions { out: Some(dir), force: true, progress: false, bar },
             )?;
             Ok((s.run_dir, s.wall_s, s.steps))
         },
         |i, r| {
-            if opts.progress {
-                let (algo, seed) = jobs[i];
-                match r {
-                    Ok((_, wall, steps)) if *wall > 0.0 => eprintln!(
-                        "[{:>6.0} s] {algo} seed {seed}: {} episodes, {steps} steps in {wall:.1} s ({:.0} steps/s)",
-                        t0.elapsed().as_secs_f64(),
-                        opts.episodes,
-                        *steps as f64 / wall
-                    ),
-                    Ok(_) => eprintln!("{algo} seed {seed}: complete run reused"),
-                    Err(e) => eprintln!("{algo} seed {seed}: failed: {e:#}"),
-                }
-            }
+            let (algo, seed) = jobs[i];
+            let line = match r {
+                Ok((_, wall, steps)) if *wall > 0.0 => format!(
+                    "[{:>6.0} s] {algo} seed {seed}: {} episodes, {steps} steps in {wall:.1} s ({:.0} steps/s)",
+                    t0.elapsed().as_secs_f64(),
+                    opts.episodes,
+                    *steps as f64 / wall
+                ),
+                Ok(_) => format!("{algo} seed {seed}: complete run reused"),
+                Err(e) => format!("{algo} seed {seed}: failed: {e:#}"),
+            };
+            bars.done(i, &line);
         },
     );
+    bars.finish();
     let mut runs = Vec::new();
     for ((algo, seed), r) in jobs.iter().zip(results) {
         let (dir, wall_s, steps) = r?;

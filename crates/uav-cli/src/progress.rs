@@ -79,3 +79,69 @@ impl Bar {
         }
     }
 }
+
+/// The display of a command that trains several runs at once (a reproduction, a sweep):
+/// on a terminal, one live bar per run in progress (episodes or steps, steps/s, recent
+/// return and success, ETA) above an overall bar of finished runs; elsewhere, one line per
+/// finished run.
+#[derive(Debug)]
+pub struct RunBars {
+    enabled: bool,
+    multi: Option<indicatif::MultiProgress>,
+    overall: Option<indicatif::ProgressBar>,
+    live: std::sync::Mutex<std::collections::BTreeMap<usize, indicatif::ProgressBar>>,
+}
+
+impl RunBars {
+    /// A display for `runs` runs; nothing at all unless `enabled`.
+    pub fn new(runs: usize, enabled: bool) -> Self {
+        let live = Default::default();
+        if !(enabled && std::io::stderr().is_terminal()) {
+            return Self { enabled, multi: None, overall: None, live };
+        }
+        let multi = indicatif::MultiProgress::new();
+        let overall = multi.add(indicatif::ProgressBar::new(runs as u64));
+        overall.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} runs  elapsed {elapsed}  ETA {eta}")
+                .expect("valid template"),
+        );
+        Self { enabled, multi: Some(multi), overall: Some(overall), live }
+    }
+
+    /// A bar for job `job`, labelled `label`, that its training drives (see
+    /// `run::TrainOptions::bar`); `None` when there is no live display.
+    pub fn run_bar(&self, job: usize, label: &str) -> Option<indicatif::ProgressBar> {
+        let multi = self.multi.as_ref()?;
+        let bar = multi.insert_before(self.overall.as_ref()?, indicatif::ProgressBar::new(0));
+        bar.set_prefix(label.to_string());
+        self.live.lock().unwrap_or_else(|p| p.into_inner()).insert(job, bar.clone());
+        Some(bar)
+    }
+
+    /// Job `job` finished: its bar goes, the overall bar moves, and `line` is printed.
+    pub fn done(&self, job: usize, line: &str) {
+        if !self.enabled {
+            return;
+        }
+        if let Some(b) = self.live.lock().unwrap_or_else(|p| p.into_inner()).remove(&job) {
+            b.finish_and_clear();
+            if let Some(m) = &self.multi {
+                m.remove(&b);
+            }
+        }
+        match (&self.multi, &self.overall) {
+            (Some(m), Some(o)) => {
+                let _ = m.println(line);
+                o.inc(1);
+            }
+            _ => eprintln!("{line}"),
+        }
+    }
+
+    /// Removes the display.
+    pub fn finish(&self) {
+        if let Some(o) = &self.overall {
+            o.finish_and_clear();
+        }
+    }
+}

@@ -151,6 +151,9 @@ pub struct TrainOptions {
     pub force: bool,
     /// Show a progress bar (on a terminal) or plain progress lines.
     pub progress: bool,
+    /// A bar owned by the caller (one line of a display of several runs) that this run
+    /// drives instead of drawing its own; see `progress::RunBars`.
+    pub bar: Option<indicatif::ProgressBar>,
 }
 
 /// What a finished (or interrupted) training reports.
@@ -180,7 +183,7 @@ pub fn train_new(task: &str, overrides: &Overrides, opts: &TrainOptions) -> Resu
         let agent = make_agent(&config, &env, &mut rng)?;
         let state = TrainState::new(agent, env, &config.train, config.seed, rng)
             .map_err(|e| UsageError::new(format!("{}: {e}", dir.join("config.toml").display())))?;
-        run_loop(&dir, &config, state, opts.progress, false)
+        run_loop_with_bar(&dir, &config, state, opts.progress, false, opts.bar.clone())
     })
 }
 
@@ -484,9 +487,20 @@ fn stop_flag() -> Arc<AtomicBool> {
 pub(crate) fn run_loop<E: Env + Clone + Serialize>(
     dir: &Path,
     config: &RunConfig,
+    state: TrainState<E>,
+    progress: bool,
+    resuming: bool,
+) -> Result<TrainSummary> {
+    run_loop_with_bar(dir, config, state, progress, resuming, None)
+}
+
+fn run_loop_with_bar<E: Env + Clone + Serialize>(
+    dir: &Path,
+    config: &RunConfig,
     mut state: TrainState<E>,
     progress: bool,
     resuming: bool,
+    bar: Option<indicatif::ProgressBar>,
 ) -> Result<TrainSummary> {
     let t0 = Instant::now();
     // The log files are opened before the first step, so that an unwritable directory or
@@ -511,7 +525,7 @@ pub(crate) fn run_loop<E: Env + Clone + Serialize>(
         )?,
         evals: open_csv(&dir.join("evaluations.csv"), "step,mean_return,std_return,returns", resuming)?,
         stop: stop_flag(),
-        progress: Progress::new(progress, state.step, config.train.total_steps),
+        progress: Progress::new(progress, state.step, state.episode, &config.train, bar),
         last_eval: None,
     };
     let result = trainer::train(&mut state, &config.train, &mut observer);
@@ -538,73 +552,131 @@ pub(crate) fn run_loop<E: Env + Clone + Serialize>(
     })
 }
 
-/// Progress on a terminal: a bar with steps/s, episode, recent return and ETA. Elsewhere:
-/// one plain line per tenth of the budget and per evaluation, no control characters.
+/// Progress on a terminal: a bar with steps/s, episode, recent return (and success rate,
+/// for tasks that define success) and ETA, counting episodes when the budget is in
+/// episodes and steps otherwise. Elsewhere: one plain line per tenth of the budget and per
+/// evaluation, no control characters.
 struct Progress {
     bar: Option<indicatif::ProgressBar>,
     plain: bool,
+    /// The budget counts episodes (`max_episodes`), not steps.
+    by_episode: bool,
     total: u64,
     start_step: u64,
     t0: Instant,
     next_line: u64,
+    step: u64,
     episodes: u64,
-    recent: std::collections::VecDeque<f64>,
+    recent: std::collections::VecDeque<(f64, Option<bool>)>,
 }
 
 impl Progress {
-    fn new(enabled: bool, step: u64, total: u64) -> Self {
+    fn new(
+        enabled: bool,
+        step: u64,
+        episode: u64,
+        train: &uav_rl::trainer::TrainConfig,
+        external: Option<indicatif::ProgressBar>,
+    ) -> Self {
+        let by_episode = train.max_episodes > 0;
+        let total = if by_episode { train.max_episodes } else { train.total_steps };
         let tty = std::io::stderr().is_terminal();
-        let bar = (enabled && tty).then(|| {
-            let bar = indicatif::ProgressBar::new(total);
-            bar.set_style(
-                indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
-                    .expect("valid template"),
-            );
-            bar.set_position(step);
+        let unit = if by_episode { "episodes" } else { "steps" };
+        let bar = match external {
+            Some(bar) => Some((bar, "{prefix:24} {bar:24} {pos}/{len} ")),
+            None => (enabled && tty).then(|| (indicatif::ProgressBar::new(total), "{bar:30} {pos}/{len} ")),
+        }
+        .map(|(bar, head)| {
+            let template = format!("{head}{unit}  {{msg}}  ETA {{eta}}");
+            bar.set_style(indicatif::ProgressStyle::with_template(&template).expect("valid template"));
+            bar.set_length(total);
+            bar.set_position(if by_episode { episode } else { step });
             bar
         });
+        let plain = enabled && !tty && bar.is_none();
+        let position = if by_episode { episode } else { step };
         Self {
             bar,
-            plain: enabled && !tty,
+            plain,
+            by_episode,
             total,
             start_step: step,
             t0: Instant::now(),
-            next_line: step + total.div_ceil(10),
-            episodes: 0,
+            next_line: position + total.div_ceil(10),
+            step,
+            episodes: episode,
             recent: Default::default(),
         }
     }
 
-    fn recent_mean(&self) -> f64 {
-        self.recent.iter().sum::<f64>() / self.recent.len().max(1) as f64
+    fn rate(&self) -> f64 {
+        (self.step - self.start_step) as f64 / self.t0.elapsed().as_secs_f64().max(1e-9)
+    }
+
+    /// "recent return -150.2, success 80 %" over the last 10 episodes.
+    fn recent(&self) -> String {
+        let n = self.recent.len().max(1) as f64;
+        let ret = self.recent.iter().map(|(r, _)| r).sum::<f64>() / n;
+        let flags: Vec<bool> = self.recent.iter().filter_map(|(_, s)| *s).collect();
+        let success = if flags.is_empty() {
+            String::new()
+        } else {
+            format!(", success {:.0} %", 100.0 * flags.iter().filter(|&&f| f).count() as f64 / flags.len() as f64)
+        };
+        format!("recent return {ret:.1}{success}")
+    }
+
+    fn message(&self) -> String {
+        format!("{:.0} steps/s  episode {}  {}", self.rate(), self.episodes, self.recent())
+    }
+
+    fn line(&mut self, position: u64) {
+        if self.plain && position >= self.next_line {
+            eprintln!(
+                "{} {position}/{} ({:.0}%), step {}, {}",
+                if self.by_episode { "episode" } else { "step" },
+                self.total,
+                100.0 * position as f64 / self.total.max(1) as f64,
+                self.step,
+                self.message()
+            );
+            self.next_line += self.total.div_ceil(10).max(1);
+        }
     }
 
     fn step(&mut self, step: u64) {
-        if let Some(bar) = &self.bar {
-            if step.is_multiple_of(64) {
+        self.step = step;
+        if self.by_episode {
+            return;
+        }
+        match &self.bar {
+            Some(bar) if step.is_multiple_of(64) => {
                 bar.set_position(step);
+                if step.is_multiple_of(1024) {
+                    bar.set_message(self.message());
+                }
             }
-        } else if self.plain && step >= self.next_line {
-            let rate = (step - self.start_step) as f64 / self.t0.elapsed().as_secs_f64().max(1e-9);
-            eprintln!(
-                "step {step}/{} ({:.0}%), {rate:.0} steps/s, episode {}, recent return {:.1}",
-                self.total,
-                100.0 * step as f64 / self.total as f64,
-                self.episodes,
-                self.recent_mean()
-            );
-            self.next_line += self.total.div_ceil(10);
+            Some(_) => {}
+            None => self.line(step),
         }
     }
 
     fn episode(&mut self, r: &EpisodeRecord) {
         self.episodes = r.episode + 1;
-        self.recent.push_back(r.episode_return);
+        self.step = r.step;
+        self.recent.push_back((r.episode_return, r.info.success));
         if self.recent.len() > 10 {
             self.recent.pop_front();
         }
-        if let Some(bar) = &self.bar {
-            bar.set_message(format!("episode {}  recent return {:.1}", self.episodes, self.recent_mean()));
+        match &self.bar {
+            Some(bar) => {
+                if self.by_episode {
+                    bar.set_position(self.episodes);
+                }
+                bar.set_message(self.message());
+            }
+            None if self.by_episode => self.line(self.episodes),
+            None => {}
         }
     }
 

@@ -154,6 +154,11 @@ pub fn sweep(opts: &Options) -> Result<(Vec<RunRow>, Vec<PathBuf>)> {
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| UsageError::new(format!("cannot create '{}': {e}", opts.out.display())))?;
     let t0 = Instant::now();
+    let bars = crate::progress::RunBars::new(jobs.len(), opts.progress);
+    let label = |p: usize, seed: u64| {
+        let point = if points[p].is_empty() { "default".to_string() } else { points[p].join(" ") };
+        format!("{point} seed {seed}")
+    };
     let results = crate::parallel::run(
         &jobs,
         opts.jobs,
@@ -171,8 +176,13 @@ pub fn sweep(opts: &Options) -> Result<(Vec<RunRow>, Vec<PathBuf>)> {
                 (s, "resumed")
             } else {
                 let o = overrides(p, seed);
+                let bar = bars.run_bar(i, &label(p, seed));
                 (
-                    run::train_new(&opts.task, &o, &TrainOptions { out: Some(dir), force: true, progress: false })?,
+                    run::train_new(
+                        &opts.task,
+                        &o,
+                        &TrainOptions { out: Some(dir), force: true, progress: false, bar },
+                    )?,
                     "trained",
                 )
             };
@@ -180,20 +190,20 @@ pub fn sweep(opts: &Options) -> Result<(Vec<RunRow>, Vec<PathBuf>)> {
             Ok((s.0.run_dir, outcome, s.0.wall_s))
         },
         |i, r| {
-            if opts.progress {
-                let (p, seed) = jobs[i];
-                let point = if points[p].is_empty() { "default".to_string() } else { points[p].join(" ") };
-                match r {
-                    Ok((_, outcome, wall)) => eprintln!(
-                        "[{:>6.0} s] {point} seed {seed}: {outcome}{}",
-                        t0.elapsed().as_secs_f64(),
-                        if *wall > 0.0 { format!(" in {wall:.1} s") } else { String::new() }
-                    ),
-                    Err(e) => eprintln!("{point} seed {seed}: failed: {e:#}"),
-                }
-            }
+            let (p, seed) = jobs[i];
+            let line = match r {
+                Ok((_, outcome, wall)) => format!(
+                    "[{:>6.0} s] {}: {outcome}{}",
+                    t0.elapsed().as_secs_f64(),
+                    label(p, seed),
+                    if *wall > 0.0 { format!(" in {wall:.1} s") } else { String::new() }
+                ),
+                Err(e) => format!("{}: failed: {e:#}", label(p, seed)),
+            };
+            bars.done(i, &line);
         },
     );
+    bars.finish();
     let mut rows = Vec::new();
     for (&(p, seed), r) in jobs.iter().zip(results) {
         let (dir, outcome, wall_s) = r?;

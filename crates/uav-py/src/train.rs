@@ -40,7 +40,7 @@ pub fn train_run<'py>(
     progress: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let overrides = Overrides { file: config_file, algo, preset, seed, steps, episodes, sets };
-    let opts = TrainOptions { out, force, progress };
+    let opts = TrainOptions { out, force, progress, bar: None };
     let s = py.detach(|| run::train_new(&task, &overrides, &opts)).map_err(cli_err)?;
     summary(py, &s)
 }
