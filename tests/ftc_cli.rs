@@ -118,7 +118,7 @@ fn bad_input_exits_2_with_a_clear_message() {
 #[test]
 fn reproduce_writes_the_figures_and_quotes_the_thesis() {
     let out_dir = scratch("repro");
-    let mut args = vec!["reproduce", "fig-5.3", "--episodes", "2", "--jobs", "2", "--out", s(&out_dir)];
+    let mut args = vec!["reproduce", "fig-5.3", "--seeds", "0", "--episodes", "2", "--jobs", "2", "--out", s(&out_dir)];
     for set in ["ftc.episode_steps=300", "train.learning_starts=100", "train.eval_every=0", "train.eval_episodes=1"] {
         args.extend_from_slice(&["--set", set]);
     }
