@@ -44,10 +44,10 @@
 //!   action gradients pointed out of the narrow band of good commands. Exploration noise
 //!   is σ = 0.05 (see [`preset`]). TD3 from scratch stays plain TD3.
 //! - Transfer: actor, critics, targets and optimiser states are carried over; the buffer is
-//!   emptied; the budget is the thesis's 170 episodes (its 173 selected trials) with 3
-//!   updates per step. The thesis's 50,000 updates assume its 3-5 minute trials; how many
-//!   updates 170 episodes give depends on how long they last (a run's
-//!   `stage3-transfer/metrics.csv` has the steps).
+//!   emptied; the budget is the thesis's: 170 episodes (its 173 selected trials) and about
+//!   50,000 updates. On the "real" model the polished policy's episodes last about 16
+//!   decisions (it comes down too fast), so 18 updates per step give about 50,000; longer
+//!   episodes would give more (a run's `stage3-transfer/metrics.csv` has the steps).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -122,7 +122,7 @@ impl Default for TiltConfig {
                 max_episodes: 170,
                 learning_starts: 0,
                 train_freq: 1,
-                gradient_steps: 3,
+                gradient_steps: 18,
                 batch_size: 64,
                 buffer_size: 100_000,
                 memory: MemoryConfig::Uniform,
