@@ -72,6 +72,7 @@ use crate::config::{self, Overrides, RunConfig};
 use crate::error::UsageError;
 use crate::plot::{BarGroup, BarPanel};
 use crate::run::{self, TrainOptions, TrainSummary};
+use crate::sinks::Recorder;
 
 /// What `--tilt` accepts.
 pub const TILT_NAMES: [&str; 4] = ["none", "bc", "bc+td3", "bc+td3+transfer"];
@@ -572,26 +573,57 @@ pub fn fly_trials(
     model: ModelKind,
     trials: u32,
     seed: u64,
+    act: impl FnMut(&[f32], &mut [f32], bool),
+) -> Result<LandingEval> {
+    fly_trials_logged(controller, cfg, motion, model, trials, seed, act, &mut Recorder::none())
+}
+
+/// [`fly_trials`], every step of every trial going to `rec`'s sinks.
+#[allow(clippy::too_many_arguments)]
+pub fn fly_trials_logged(
+    controller: &str,
+    cfg: &LandingConfig,
+    motion: MotionChoice,
+    model: ModelKind,
+    trials: u32,
+    seed: u64,
     mut act: impl FnMut(&[f32], &mut [f32], bool),
+    rec: &mut Recorder,
 ) -> Result<LandingEval> {
     let cfg = LandingConfig { motion, model, ..cfg.clone() };
     let mut env = Landing::new(cfg, seed).map_err(|e| UsageError::new(format!("[landing] {e}")))?;
+    let names = env.episode_metric_names();
     let (mut obs, mut action) = ([0.0f32; 9], [0.0f32; 3]);
     let mut counts = [0u32; 3];
     let (mut err, mut sink, mut landed, mut ret) = (0.0, 0.0, 0u32, 0.0);
+    let mut step = 0u64;
+    let mut bar = crate::progress::Bar::new(u64::from(trials), "trials", rec.wants(0));
     for i in 0..trials {
         env.reset(Some(seed + u64::from(i)), &ResetOptions::default(), &mut obs)?;
+        rec.begin(&env, u64::from(i), step)?;
         let mut first = true;
+        let mut episode_return = 0.0;
         loop {
             act(&obs, &mut action, first);
             first = false;
             let out = env.step(&action, &mut obs);
+            step += 1;
+            rec.step(&env, step)?;
             ret += out.reward;
+            episode_return += out.reward;
             if out.done() {
                 break;
             }
         }
-        let m = env.episode_info().metrics;
+        let info = env.episode_info();
+        let mut values = vec![("return".to_string(), episode_return)];
+        if let Some(s) = info.success {
+            values.push(("success".into(), f64::from(u8::from(s))));
+        }
+        values.extend(names.iter().zip(&info.metrics).map(|(n, v)| (n.to_string(), *v)));
+        rec.end(u64::from(i), step, &values)?;
+        let m = info.metrics;
+        bar.inc(format!("{:?}", LandingClass::from_code(m[0])));
         let class = LandingClass::from_code(m[0]);
         counts[class.code() as usize] += 1;
         if class != LandingClass::Failure {
@@ -635,6 +667,50 @@ pub fn eval_dir(dir: &Path, motion: MotionChoice, model: ModelKind, trials: u32,
     fly_trials(&dir.display().to_string(), &cfg, motion, model, trials, seed, |o, a, _| policy.act(o, a))
 }
 
+/// [`eval_dir`] with every step of every trial logged (MCAP, Rerun) into `out`, and the
+/// first trial's trajectory and errors plotted there.
+pub fn eval_dir_logged(
+    dir: &Path,
+    motion: MotionChoice,
+    model: ModelKind,
+    trials: u32,
+    seed: u64,
+    out: &Path,
+) -> Result<LandingEval> {
+    let c = config::load_resolved(&dir.join("config.toml"))?;
+    if c.task != "landing" {
+        return eval_dir(dir, motion, model, trials, seed);
+    }
+    std::fs::create_dir_all(out)
+        .map_err(|e| UsageError::new(format!("cannot create the evaluation directory '{}': {e}", out.display())))?;
+    let meta = crate::sinks::RunMeta {
+        task: c.task.clone(),
+        algo: c.algo.clone(),
+        seed: c.seed,
+        config_toml: config::to_toml(&c),
+        kind: "eval".into(),
+    };
+    let mut rec = Recorder::open(out, "log", &c.log, &meta, 1, c.log.plots)?;
+    let mut policy = Policy::load(dir).map_err(|e| UsageError::new(e.to_string()))?;
+    let cfg = c.landing.clone().unwrap_or_default();
+    let e = fly_trials_logged(
+        &dir.display().to_string(),
+        &cfg,
+        motion,
+        model,
+        trials,
+        seed,
+        |o, a, _| policy.act(o, a),
+        &mut rec,
+    )?;
+    rec.finish()?;
+    if let Some(trace) = &rec.trace {
+        crate::run_plots::evaluation_plots(out, trace, &format!("landing, {} model", e.model))?;
+    }
+    uav_rl::policy::write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&e)?.as_bytes())?;
+    Ok(e)
+}
+
 /// Evaluates the PID expert.
 pub fn eval_expert(
     cfg: &LandingConfig,
@@ -653,6 +729,9 @@ pub fn eval_expert(
 }
 
 /// `uav eval RUN_DIR` for a landing run: prints the counts of each class.
+/// Unless `no_log`, every step of every trial is logged into `out` (default
+/// `RUN_DIR/eval/<platform>-<model>`), as `uav eval` does for the other tasks.
+#[allow(clippy::too_many_arguments)]
 pub fn eval_cli(
     dir: &Path,
     platform: Option<&str>,
@@ -660,6 +739,8 @@ pub fn eval_cli(
     trials: Option<i64>,
     seed: u64,
     json: bool,
+    out: Option<&Path>,
+    no_log: bool,
 ) -> Result<()> {
     let trials = match trials {
         Some(n) if (1..=1_000_000).contains(&n) => n as u32,
@@ -672,8 +753,14 @@ pub fn eval_cli(
         None => 100,
     };
     let motion = parse_platform(platform.unwrap_or("both"))?;
-    let model = parse_model(model.unwrap_or("sim"))?;
-    let e = eval_dir(dir, motion, model, trials, seed)?;
+    let model_kind = parse_model(model.unwrap_or("sim"))?;
+    let e = if no_log {
+        eval_dir(dir, motion, model_kind, trials, seed)?
+    } else {
+        let name = format!("{}-{}", platform.unwrap_or("both"), model.unwrap_or("sim"));
+        let out = out.map(Path::to_path_buf).unwrap_or_else(|| dir.join("eval").join(name));
+        eval_dir_logged(dir, motion, model_kind, trials, seed, &out)?
+    };
     if json {
         println!("{}", serde_json::to_string(&e)?);
     } else {

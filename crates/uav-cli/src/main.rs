@@ -547,6 +547,8 @@ fn eval_command(args: EvalArgs) -> anyhow::Result<()> {
             args.trials,
             args.seed,
             args.json,
+            args.out.as_deref(),
+            args.no_log,
         );
     }
     let opts = run::EvalOptions {
