@@ -37,6 +37,7 @@ use crate::config::{self, Overrides, RunConfig};
 use crate::error::UsageError;
 use crate::plot::{self, Panel, Series};
 use crate::run::{self, TrainOptions, TrainSummary};
+use crate::sinks::Recorder;
 
 /// The compared SAC variants: name and whether the robust terms are on.
 pub const VARIANTS: [(&str, bool); 2] = [("sac", true), ("sac-no-robust", false)];
@@ -193,10 +194,25 @@ pub(crate) enum Controller<'a> {
 
 /// Flies one episode of `axis` with `cfg` (which holds the references and the fault).
 pub(crate) fn fly(axis: Axis, cfg: &FtcConfig, controller: Controller<'_>) -> Result<AxisFlight> {
+    fly_logged(axis, cfg, controller, &mut Recorder::none(), 0)
+}
+
+/// [`fly`], every step going to `rec`'s sinks as episode `episode`.
+fn fly_logged(
+    axis: Axis,
+    cfg: &FtcConfig,
+    controller: Controller<'_>,
+    rec: &mut Recorder,
+    episode: u64,
+) -> Result<AxisFlight> {
     let mut env = FtcEnv::new(axis, cfg.clone(), 0).map_err(|e| UsageError::new(format!("[ftc] {e}")))?;
     let mut obs = vec![0.0f32; env.observation_space().dim()];
     let mut action = vec![0.0f32; env.action_space().dim()];
     env.reset(Some(0), &ResetOptions::default(), &mut obs)?;
+    let first_step = episode * 100_000;
+    let mut step = first_step;
+    let mut ret = 0.0;
+    rec.begin(&env, episode, step)?;
     let mut pid = FtcPid::new(FtcPidConfig::default())?;
     let mut policy = match controller {
         Controller::Policy(p) => {
@@ -244,10 +260,14 @@ pub(crate) fn fly(axis: Axis, cfg: &FtcConfig, controller: Controller<'_>) -> Re
                 f.errors.push([d(get(&env, "error_psi_rad")), d(get(&env, "error_phi_rad"))]);
             }
         }
+        step += 1;
+        ret += out.reward;
+        rec.step(&env, step)?;
         if out.done() {
             break;
         }
     }
+    rec.end(episode, step, &[("return".into(), ret), ("length".into(), (step - first_step) as f64)])?;
     f.figures = env.figures();
     Ok(f)
 }
@@ -365,6 +385,39 @@ pub struct Evaluation {
     pub fault_time_s: f64,
     /// One row per channel and controller (the run's SAC, then the PID baseline).
     pub rows: Vec<ChannelRow>,
+}
+
+/// [`evaluate`], with every step of the four flights (SAC lon and lat, PID lon and lat,
+/// episodes 0 to 3 of the recording) logged (MCAP, Rerun) into `out`.
+pub fn evaluate_logged(dir: &Path, fault: Option<&str>, out: &Path) -> Result<Evaluation> {
+    let e = evaluate(dir, fault)?;
+    std::fs::create_dir_all(out)
+        .map_err(|e| UsageError::new(format!("cannot create the evaluation directory '{}': {e}", out.display())))?;
+    let c = config::load_resolved(&dir.join("lon").join("config.toml"))?;
+    let meta = crate::sinks::RunMeta {
+        task: "ftc".into(),
+        algo: c.algo.clone(),
+        seed: c.seed,
+        config_toml: config::to_toml(&c),
+        kind: format!("eval, fault {}", e.fault),
+    };
+    let mut rec = Recorder::open(out, "log", &c.log, &meta, 1, false)?;
+    let cfg = eval_config(dir, fault.unwrap_or("none"))?;
+    let load = |sub: &str| Policy::load(&dir.join(sub)).map_err(|e| UsageError::new(e.to_string()));
+    let (mut lon_p, mut lat_p) = (load("lon")?, load("lat")?);
+    let mut lon_cfg = cfg.clone();
+    let mut lat_cfg = cfg.clone();
+    for (sub, c) in [("lon", &mut lon_cfg), ("lat", &mut lat_cfg)] {
+        let rc = config::load_resolved(&dir.join(sub).join("config.toml"))?;
+        c.robust_terms = rc.ftc.map(|f| f.robust_terms).unwrap_or(true);
+    }
+    fly_logged(Axis::Lon, &lon_cfg, Controller::Policy(&mut lon_p), &mut rec, 0)?;
+    fly_logged(Axis::Lat, &lat_cfg, Controller::Policy(&mut lat_p), &mut rec, 1)?;
+    fly_logged(Axis::Lon, &cfg, Controller::Pid, &mut rec, 2)?;
+    fly_logged(Axis::Lat, &cfg, Controller::Pid, &mut rec, 3)?;
+    rec.finish()?;
+    uav_rl::policy::write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&e)?.as_bytes())?;
+    Ok(e)
 }
 
 /// Evaluates the ftc directory `dir` (or one of its sub-runs' parents) under `fault`.

@@ -536,7 +536,7 @@ fn eval_command(args: EvalArgs) -> anyhow::Result<()> {
     }
     let run_dir = PathBuf::from(&args.target[0]);
     if args.fault.is_some() || uav_cli::ftc::is_ftc_run(&run_dir) {
-        return ftc_eval_command(&run_dir, args.fault.as_deref(), args.json);
+        return ftc_eval_command(&run_dir, args.fault.as_deref(), args.json, args.out.as_deref(), args.no_log);
     }
     let landing_flags = args.platform.is_some() || args.model.is_some() || args.trials.is_some();
     if landing_flags || (uav_cli::landing::is_landing_run(&run_dir) && args.scenario.is_none()) {
@@ -883,8 +883,22 @@ fn ftc_train_command(args: TrainArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn ftc_eval_command(dir: &std::path::Path, fault: Option<&str>, json: bool) -> anyhow::Result<()> {
-    let e = uav_cli::ftc::evaluate(dir, fault)?;
+fn ftc_eval_command(
+    dir: &std::path::Path,
+    fault: Option<&str>,
+    json: bool,
+    out: Option<&std::path::Path>,
+    no_log: bool,
+) -> anyhow::Result<()> {
+    // Unless --no-log, every step of the four flights is logged as the other tasks'
+    // evaluations are, into RUN_DIR/eval/fault-<name> by default.
+    let e = if no_log {
+        uav_cli::ftc::evaluate(dir, fault)?
+    } else {
+        let name = format!("fault-{}", fault.unwrap_or("none").replace([':', '=', ',', '/'], "_"));
+        let out = out.map(PathBuf::from).unwrap_or_else(|| dir.join("eval").join(name));
+        uav_cli::ftc::evaluate_logged(dir, fault, &out)?
+    };
     if json {
         println!("{}", serde_json::to_string(&e)?);
     } else {
