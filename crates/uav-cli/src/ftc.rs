@@ -358,17 +358,21 @@ pub fn eval_config(dir: &Path, fault: &str) -> Result<FtcConfig> {
     Ok(with_scenario(base, fault, "--fault")?)
 }
 
+/// The two trained agents of the ftc directory `dir`, each with `cfg` as it flies it (its
+/// own run's robust-term setting): `[(lon policy, config), (lat policy, config)]`.
+fn trained_agents(dir: &Path, cfg: &FtcConfig) -> Result<[(Policy, FtcConfig); 2]> {
+    let agent = |sub: &str| -> Result<(Policy, FtcConfig)> {
+        let policy = Policy::load(&dir.join(sub)).map_err(|e| UsageError::new(e.to_string()))?;
+        let rc = config::load_resolved(&dir.join(sub).join("config.toml"))?;
+        let robust_terms = rc.ftc.map(|f| f.robust_terms).unwrap_or(true);
+        Ok((policy, FtcConfig { robust_terms, ..cfg.clone() }))
+    };
+    Ok([agent("lon")?, agent("lat")?])
+}
+
 /// Flies both trained agents of the ftc directory `dir`, labelled `label`.
 pub fn fly_run(dir: &Path, cfg: &FtcConfig, label: &str) -> Result<Flight> {
-    let load = |sub: &str| Policy::load(&dir.join(sub)).map_err(|e| UsageError::new(e.to_string()));
-    let (mut lon_p, mut lat_p) = (load("lon")?, load("lat")?);
-    let mut lon_cfg = cfg.clone();
-    let mut lat_cfg = cfg.clone();
-    // Each agent flies with its own run's robust-term setting.
-    for (sub, c) in [("lon", &mut lon_cfg), ("lat", &mut lat_cfg)] {
-        let rc = config::load_resolved(&dir.join(sub).join("config.toml"))?;
-        c.robust_terms = rc.ftc.map(|f| f.robust_terms).unwrap_or(true);
-    }
+    let [(mut lon_p, lon_cfg), (mut lat_p, lat_cfg)] = trained_agents(dir, cfg)?;
     Ok(Flight {
         controller: label.into(),
         lon: fly(Axis::Lon, &lon_cfg, Controller::Policy(&mut lon_p))?,
@@ -403,14 +407,7 @@ pub fn evaluate_logged(dir: &Path, fault: Option<&str>, out: &Path) -> Result<Ev
     };
     let mut rec = Recorder::open(out, "log", &c.log, &meta, 1, false)?;
     let cfg = eval_config(dir, fault.unwrap_or("none"))?;
-    let load = |sub: &str| Policy::load(&dir.join(sub)).map_err(|e| UsageError::new(e.to_string()));
-    let (mut lon_p, mut lat_p) = (load("lon")?, load("lat")?);
-    let mut lon_cfg = cfg.clone();
-    let mut lat_cfg = cfg.clone();
-    for (sub, c) in [("lon", &mut lon_cfg), ("lat", &mut lat_cfg)] {
-        let rc = config::load_resolved(&dir.join(sub).join("config.toml"))?;
-        c.robust_terms = rc.ftc.map(|f| f.robust_terms).unwrap_or(true);
-    }
+    let [(mut lon_p, lon_cfg), (mut lat_p, lat_cfg)] = trained_agents(dir, &cfg)?;
     fly_logged(Axis::Lon, &lon_cfg, Controller::Policy(&mut lon_p), &mut rec, 0)?;
     fly_logged(Axis::Lat, &lat_cfg, Controller::Policy(&mut lat_p), &mut rec, 1)?;
     fly_logged(Axis::Lon, &cfg, Controller::Pid, &mut rec, 2)?;

@@ -472,27 +472,16 @@ fn train_command(args: TrainArgs) -> anyhow::Result<()> {
         return ftc_train_command(args);
     }
     let landing = args.task.as_deref() == Some("landing");
-    let summary = match &args.resume {
-        Some(dir) if uav_cli::landing::is_tilt_run(dir) => uav_cli::landing::resume(dir, !args.quiet)?,
-        Some(dir) => run::resume(dir, !args.quiet)?,
+    let summary = match args.resume.clone() {
+        Some(dir) if uav_cli::landing::is_tilt_run(&dir) => uav_cli::landing::resume(&dir, !args.quiet)?,
+        Some(dir) => run::resume(&dir, !args.quiet)?,
         None => {
-            let overrides = Overrides {
-                file: args.config,
-                algo: args.algo,
-                preset: args.preset,
-                seed: args.seed,
-                steps: args.steps,
-                episodes: args.episodes,
-                sets: match &args.buffer {
-                    Some(kind) => std::iter::once(uav_cli::config::buffer_set(kind)?).chain(args.sets).collect(),
-                    None => args.sets,
-                },
-            };
-            let opts = TrainOptions { out: args.out, force: args.force, progress: !args.quiet, bar: None };
+            let (task, tilt) = (args.task.clone().unwrap_or_default(), args.tilt.clone());
+            let (overrides, opts) = train_inputs(args)?;
             if landing {
-                uav_cli::landing::train(&overrides, args.tilt.as_deref(), &opts)?
+                uav_cli::landing::train(&overrides, tilt.as_deref(), &opts)?
             } else {
-                run::train_new(args.task.as_deref().unwrap_or_default(), &overrides, &opts)?
+                run::train_new(&task, &overrides, &opts)?
             }
         }
     };
@@ -861,7 +850,8 @@ fn bench_command(args: BenchArgs) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn ftc_train_command(args: TrainArgs) -> anyhow::Result<()> {
+/// The config overrides and run options that `uav train`'s flags give.
+fn train_inputs(args: TrainArgs) -> anyhow::Result<(Overrides, TrainOptions)> {
     let overrides = Overrides {
         file: args.config,
         algo: args.algo,
@@ -874,7 +864,11 @@ fn ftc_train_command(args: TrainArgs) -> anyhow::Result<()> {
             None => args.sets,
         },
     };
-    let opts = TrainOptions { out: args.out, force: args.force, progress: !args.quiet, bar: None };
+    Ok((overrides, TrainOptions { out: args.out, force: args.force, progress: !args.quiet, bar: None }))
+}
+
+fn ftc_train_command(args: TrainArgs) -> anyhow::Result<()> {
+    let (overrides, opts) = train_inputs(args)?;
     let r = uav_cli::ftc::train(&overrides, &opts)?;
     for (name, s) in [("lon", &r.lon), ("lat", &r.lat)] {
         eprintln!("trained the {name} agent: {} steps in {:.1} s", s.steps, s.wall_s);
