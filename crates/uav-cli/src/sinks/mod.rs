@@ -123,8 +123,6 @@ pub struct Recorder {
     clock_s: f64,
     /// Frames of the active episode so far.
     frames: u64,
-    /// Simulated step of a task without a clock, s.
-    dt_fallback: f64,
     /// The first logged episode's trace, for the plots.
     pub trace: Option<trace::Trace>,
     keep_trace: bool,
@@ -151,7 +149,6 @@ impl Recorder {
             offset_s: 0.0,
             clock_s: -EPISODE_GAP_S,
             frames: 0,
-            dt_fallback: 1.0,
             trace: None,
             keep_trace,
         }
@@ -233,7 +230,8 @@ impl Recorder {
     fn record(&mut self, episode: u64, step: u64, fill: impl FnOnce(&mut Frame)) -> Result<()> {
         self.frame.clear();
         fill(&mut self.frame);
-        let own = self.frame.sim_time.unwrap_or(self.frames as f64 * self.dt_fallback);
+        // A task without a clock gets one second per step.
+        let own = self.frame.sim_time.unwrap_or(self.frames as f64);
         self.frame.scalar("episode_time_s", own);
         self.clock_s = self.offset_s + own;
         self.frames += 1;
