@@ -565,22 +565,10 @@ pub fn parse_model(name: &str) -> Result<ModelKind, UsageError> {
 }
 
 /// Flies `trials` episodes (seeds `seed + i`) of `cfg` with `motion` and `model`, choosing
-/// actions with `act(observation, action, first step of an episode)`.
-pub fn fly_trials(
-    controller: &str,
-    cfg: &LandingConfig,
-    motion: MotionChoice,
-    model: ModelKind,
-    trials: u32,
-    seed: u64,
-    act: impl FnMut(&[f32], &mut [f32], bool),
-) -> Result<LandingEval> {
-    fly_trials_logged(controller, cfg, motion, model, trials, seed, act, &mut Recorder::none())
-}
-
-/// [`fly_trials`], every step of every trial going to `rec`'s sinks.
+/// actions with `act(observation, action, first step of an episode)`; every step goes to
+/// `rec`'s sinks (`Recorder::none()` for none).
 #[allow(clippy::too_many_arguments)]
-pub fn fly_trials_logged(
+pub fn fly_trials(
     controller: &str,
     cfg: &LandingConfig,
     motion: MotionChoice,
@@ -664,7 +652,16 @@ pub fn eval_dir(dir: &Path, motion: MotionChoice, model: ModelKind, trials: u32,
     }
     let mut policy = Policy::load(dir).map_err(|e| UsageError::new(e.to_string()))?;
     let cfg = c.landing.clone().unwrap_or_default();
-    fly_trials(&dir.display().to_string(), &cfg, motion, model, trials, seed, |o, a, _| policy.act(o, a))
+    fly_trials(
+        &dir.display().to_string(),
+        &cfg,
+        motion,
+        model,
+        trials,
+        seed,
+        |o, a, _| policy.act(o, a),
+        &mut Recorder::none(),
+    )
 }
 
 /// [`eval_dir`] with every step of every trial logged (MCAP, Rerun) into `out`, and the
@@ -693,7 +690,7 @@ pub fn eval_dir_logged(
     let mut rec = Recorder::open(out, "log", &c.log, &meta, 1, c.log.plots)?;
     let mut policy = Policy::load(dir).map_err(|e| UsageError::new(e.to_string()))?;
     let cfg = c.landing.clone().unwrap_or_default();
-    let e = fly_trials_logged(
+    let e = fly_trials(
         &dir.display().to_string(),
         &cfg,
         motion,
@@ -720,12 +717,13 @@ pub fn eval_expert(
     seed: u64,
 ) -> Result<LandingEval> {
     let mut expert = PidExpert::new(ExpertConfig::default(), cfg);
-    fly_trials("pid", cfg, motion, model, trials, seed, |o, a, first| {
+    let act = |o: &[f32], a: &mut [f32], first: bool| {
         if first {
             expert.reset();
         }
         expert.act(o, a)
-    })
+    };
+    fly_trials("pid", cfg, motion, model, trials, seed, act, &mut Recorder::none())
 }
 
 /// `uav eval RUN_DIR` for a landing run: prints the counts of each class.
