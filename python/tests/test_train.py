@@ -94,10 +94,10 @@ CHILD = textwrap.dedent(
             time.sleep(5)
         except KeyboardInterrupt:
             print("PYTHON_HANDLER_BACK", flush=True)
-        try:
-            uav.train("pendulum", "td3", out=sys.argv[1] + "-2")
-        except uav.UavError as e:
-            print("SECOND_RUN_REFUSED", flush=True)
+        # The interruption belonged to that run alone: another one trains to its end.
+        second = uav.train("pendulum", "td3", seed=1, steps=600, out=sys.argv[1] + "-2",
+                           config={"train": {"learning_starts": 100, "eval_every": 600, "eval_episodes": 1}})
+        print("SECOND_RUN", second.complete, second.steps, flush=True)
         sys.exit(3)
     sys.exit(0)
     """
@@ -126,7 +126,9 @@ def test_ctrl_c_stops_with_a_checkpoint(tmp_path):
     words = stdout.split()
     assert words[0] == "INTERRUPTED" and words[2] == "False", stdout
     steps = int(words[1])
-    assert "PYTHON_HANDLER_BACK" in stdout and "SECOND_RUN_REFUSED" in stdout, stdout
+    assert "PYTHON_HANDLER_BACK" in stdout and "SECOND_RUN True 600" in stdout, stdout
+    second = json.loads((tmp_path / "run-2" / "status.json").read_text())
+    assert second == {"status": "complete", "step": 600}
     status = json.loads((out / "status.json").read_text())
     assert status == {"status": "interrupted", "step": steps}
     latest = (out / "checkpoints" / "latest").read_text().strip()

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import csv
 import json
-import signal
-import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -15,11 +13,6 @@ import numpy as np
 from . import _uav
 
 __all__ = ["Run", "train", "resume", "evaluate"]
-
-# The stop signal of a run is shared by the whole process and stays raised once a run has
-# been interrupted, so a later run in the same process would stop at its first step.
-_interrupted_in_this_process = False
-
 
 @dataclass(frozen=True)
 class Run:
@@ -97,21 +90,10 @@ def _flatten(config: Mapping[str, Any], prefix: str = "") -> list[str]:
 
 
 def _guarded(call, *args, **kwargs) -> Run:
-    global _interrupted_in_this_process
-    if _interrupted_in_this_process:
-        raise _uav.UavError(
-            "a run of this process was stopped by Ctrl-C; start a new Python process to train again "
-            "(the interrupted run resumes there with uav.resume(run_dir))"
-        )
-    main = threading.current_thread() is threading.main_thread()
-    previous = signal.getsignal(signal.SIGINT) if main else None
-    try:
-        summary = call(*args, **kwargs)
-    finally:
-        # The run installs its own SIGINT handler (it stops at the next step and writes a
-        # checkpoint); Python's comes back afterwards so Ctrl-C raises KeyboardInterrupt again.
-        if main and previous is not None:
-            signal.signal(signal.SIGINT, previous)
+    # Ctrl-C during the call raises the run's own stop token (the run checkpoints and
+    # returns incomplete); the KeyboardInterrupt is raised here, from the run's summary, so
+    # the process can go on and train again.
+    summary = call(*args, **kwargs)
     run = Run(
         run_dir=Path(summary["run_dir"]),
         complete=bool(summary["complete"]),
@@ -120,7 +102,6 @@ def _guarded(call, *args, **kwargs) -> Run:
         wall_s=float(summary["wall_s"]),
     )
     if not run.complete:
-        _interrupted_in_this_process = True
         err = KeyboardInterrupt(
             f"training stopped at step {run.steps} with a checkpoint in {run.run_dir} "
             f"(continue it with uav.resume({str(run.run_dir)!r}))"
@@ -154,7 +135,8 @@ def train(
 
     The GIL is released while training. Ctrl-C stops the run at the next step with a
     checkpoint (``status.json`` says ``interrupted``) and raises ``KeyboardInterrupt``
-    (its ``run`` attribute is the :class:`Run`); ``resume`` continues it in a new process.
+    (its ``run`` attribute is the :class:`Run`); ``resume`` continues it, in this process
+    or another, and further trainings in this process run as usual.
     """
     return _guarded(
         _uav.train_run,

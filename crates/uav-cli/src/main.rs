@@ -4,10 +4,19 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use uav_cli::config::Overrides;
-use uav_cli::error::exit_code;
-use uav_cli::run::{self, TrainOptions};
-use uav_cli::sim::{self, FaultRequest, SimError, SimModel, SimRequest};
+use uav_run::config::Overrides;
+use uav_run::run::{self, Control, TrainOptions};
+use uav_run::sim::{self, FaultRequest, SimError, SimModel, SimRequest};
+use uav_run::{Result, RunError};
+
+mod progress;
+mod signals;
+
+/// How this process's work reports and stops: bars or plain lines on standard error
+/// (nothing when `quiet`), stopped by Ctrl-C.
+fn control(quiet: bool) -> Control {
+    Control { progress: progress::for_stderr(quiet), label: String::new(), stop: signals::stop_token() }
+}
 
 /// UAV path planning and control: simulate, train, evaluate and benchmark the thesis's systems.
 #[derive(Debug, Parser)]
@@ -83,7 +92,7 @@ struct PlotArgs {
     #[arg(long, default_value = "return")]
     column: String,
     /// Episodes in each run's moving average (>= 1).
-    #[arg(long, default_value_t = uav_cli::run_plots::WINDOW)]
+    #[arg(long, default_value_t = uav_run::run_plots::WINDOW)]
     window: usize,
 }
 
@@ -403,53 +412,51 @@ fn main() -> ExitCode {
         Command::Reproduce(args) => report(reproduce_command(args)),
         Command::Sweep(args) => report(sweep_command(args)),
         Command::Bench(args) => bench_command(args),
-        Command::View(args) => report(uav_cli::view::view(&args.target, args.print)),
+        Command::View(args) => report(uav_run::view::view(&args.target, args.print)),
         Command::Plot(args) => report(plot_command(args)),
     }
 }
 
-fn plot_command(args: PlotArgs) -> anyhow::Result<()> {
+fn plot_command(args: PlotArgs) -> Result<()> {
     if args.window == 0 {
-        return Err(
-            uav_cli::error::UsageError::new("invalid value '0' for '--window' (accepted: an integer >= 1)").into()
-        );
+        return Err(RunError::usage("invalid value '0' for '--window' (accepted: an integer >= 1)"));
     }
-    let out = uav_cli::run_plots::overlay(&args.runs, &args.column, args.window, &args.out)?;
+    let out = uav_run::run_plots::overlay(&args.runs, &args.column, args.window, &args.out)?;
     println!("{}", out.display());
     Ok(())
 }
 
-fn report(result: anyhow::Result<()>) -> ExitCode {
+fn report(result: Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(exit_code(&e))
+            eprintln!("error: {e}");
+            ExitCode::from(if e.is_usage() { 2 } else { 1 })
         }
     }
 }
 
-fn train_command(args: TrainArgs) -> anyhow::Result<()> {
+fn train_command(args: TrainArgs) -> Result<()> {
     if let Some(t) = &args.tilt
         && args.task.as_deref() != Some("landing")
     {
-        return Err(uav_cli::error::UsageError::new(format!(
+        return Err(RunError::usage(format!(
             "--tilt '{t}' applies only to the landing task (uav train landing --tilt ...), not to {}",
             args.task.as_deref().unwrap_or("a resumed run")
-        ))
-        .into());
+        )));
     }
     if args.task.as_deref() == Some("planner") {
-        let reward = args.reward.as_deref().ok_or_else(|| {
-            uav_cli::error::UsageError::new("`uav train planner` needs --reward (accepted: basic, pedestrian)")
-        })?;
-        let run = uav_cli::planner::train_planner(
+        let reward = args
+            .reward
+            .as_deref()
+            .ok_or_else(|| RunError::usage("`uav train planner` needs --reward (accepted: basic, pedestrian)"))?;
+        let run = uav_run::planner::train_planner(
             reward,
             args.episodes,
             args.seed.unwrap_or(0),
             args.out,
             args.force,
-            !args.quiet,
+            &progress::for_stderr(args.quiet),
         )?;
         eprintln!(
             "trained the {} planner: {} episodes in {:.1} s, miss rate of the last 10,000 {:.2} %, Q-table {} rows, {} bytes",
@@ -464,22 +471,22 @@ fn train_command(args: TrainArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     if args.reward.is_some() {
-        return Err(uav_cli::error::UsageError::new("--reward applies only to `uav train planner`").into());
+        return Err(RunError::usage("--reward applies only to `uav train planner`"));
     }
-    let robust_set = uav_cli::ftc::robust_terms_set(args.task.as_deref(), args.robust_terms)?;
+    let robust_set = uav_run::ftc::robust_terms_set(args.task.as_deref(), args.robust_terms)?;
     let args = TrainArgs { sets: robust_set.into_iter().chain(args.sets).collect(), ..args };
     if args.task.as_deref() == Some("ftc") {
         return ftc_train_command(args);
     }
     let landing = args.task.as_deref() == Some("landing");
     let summary = match args.resume.clone() {
-        Some(dir) if uav_cli::landing::is_tilt_run(&dir) => uav_cli::landing::resume(&dir, !args.quiet)?,
-        Some(dir) => run::resume(&dir, !args.quiet)?,
+        Some(dir) if uav_run::landing::is_tilt_run(&dir) => uav_run::landing::resume(&dir, &control(args.quiet))?,
+        Some(dir) => run::resume(&dir, &control(args.quiet))?,
         None => {
             let (task, tilt) = (args.task.clone().unwrap_or_default(), args.tilt.clone());
             let (overrides, opts) = train_inputs(args)?;
             if landing {
-                uav_cli::landing::train(&overrides, tilt.as_deref(), &opts)?
+                uav_run::landing::train(&overrides, tilt.as_deref(), &opts)?
             } else {
                 run::train_new(&task, &overrides, &opts)?
             }
@@ -499,23 +506,21 @@ fn train_command(args: TrainArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn eval_command(args: EvalArgs) -> anyhow::Result<()> {
+fn eval_command(args: EvalArgs) -> Result<()> {
     if args.target.len() == 2 {
         if args.target[0] != "planner" {
-            return Err(uav_cli::error::UsageError::new(format!(
+            return Err(RunError::usage(format!(
                 "unexpected '{}' before the run directory (accepted: `uav eval RUN_DIR` or `uav eval planner RUN_DIR`)",
                 args.target[0]
-            ))
-            .into());
+            )));
         }
         if args.scenarios != "random" {
-            return Err(uav_cli::error::UsageError::new(format!(
+            return Err(RunError::usage(format!(
                 "invalid value '{}' for '--scenarios' (accepted: random)",
                 args.scenarios
-            ))
-            .into());
+            )));
         }
-        let v = uav_cli::planner::eval_planner(std::path::Path::new(&args.target[1]), args.count, args.seed)?;
+        let v = uav_run::planner::eval_planner(std::path::Path::new(&args.target[1]), args.count, args.seed)?;
         if args.json {
             println!("{v}");
         } else {
@@ -524,12 +529,12 @@ fn eval_command(args: EvalArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let run_dir = PathBuf::from(&args.target[0]);
-    if args.fault.is_some() || uav_cli::ftc::is_ftc_run(&run_dir) {
+    if args.fault.is_some() || uav_run::ftc::is_ftc_run(&run_dir) {
         return ftc_eval_command(&run_dir, args.fault.as_deref(), args.json, args.out.as_deref(), args.no_log);
     }
     let landing_flags = args.platform.is_some() || args.model.is_some() || args.trials.is_some();
-    if landing_flags || (uav_cli::landing::is_landing_run(&run_dir) && args.scenario.is_none()) {
-        return uav_cli::landing::eval_cli(
+    if landing_flags || (uav_run::landing::is_landing_run(&run_dir) && args.scenario.is_none()) {
+        return uav_run::landing::eval_cli(
             &run_dir,
             args.platform.as_deref(),
             args.model.as_deref(),
@@ -547,6 +552,7 @@ fn eval_command(args: EvalArgs) -> anyhow::Result<()> {
         trace: args.trace,
         out: args.out,
         no_log: args.no_log,
+        progress: Some(progress::for_stderr(false)),
     };
     let s = run::eval_with(&run_dir, &opts)?;
     if args.json {
@@ -571,8 +577,8 @@ fn eval_command(args: EvalArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn plan_command(args: PlanArgs) -> anyhow::Result<()> {
-    let v = uav_cli::planner::plan(&args.scenario, &args.planner, args.policy.as_deref(), args.out.as_deref())?;
+fn plan_command(args: PlanArgs) -> Result<()> {
+    let v = uav_run::planner::plan(&args.scenario, &args.planner, args.policy.as_deref(), args.out.as_deref())?;
     if args.json {
         println!("{v}");
     } else {
@@ -591,14 +597,12 @@ fn plan_command(args: PlanArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn sweep_command(args: SweepArgs) -> anyhow::Result<()> {
-    let jobs = args.jobs.unwrap_or_else(uav_cli::parallel::default_jobs);
+fn sweep_command(args: SweepArgs) -> Result<()> {
+    let jobs = args.jobs.unwrap_or_else(uav_run::parallel::default_jobs);
     if jobs == 0 {
-        return Err(
-            uav_cli::error::UsageError::new("invalid value '0' for '--jobs' (accepted: an integer >= 1)").into()
-        );
+        return Err(RunError::usage("invalid value '0' for '--jobs' (accepted: an integer >= 1)"));
     }
-    let opts = uav_cli::sweep::Options {
+    let opts = uav_run::sweep::Options {
         out: args.out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{}", args.task))),
         task: args.task,
         algo: args.algo,
@@ -607,21 +611,21 @@ fn sweep_command(args: SweepArgs) -> anyhow::Result<()> {
         episodes: args.episodes,
         steps: args.steps,
         jobs,
-        progress: !args.quiet,
+        control: control(args.quiet),
     };
-    let (rows, files) = uav_cli::sweep::sweep(&opts)?;
+    let (rows, files) = uav_run::sweep::sweep(&opts)?;
     if args.json {
         println!("{}", serde_json::to_string(&rows)?);
     } else {
-        print!("{}", uav_cli::sweep::format_report(&rows, &files));
+        print!("{}", uav_run::sweep::format_report(&rows, &files));
     }
     Ok(())
 }
 
 /// `A..B` (B excluded) or `a,b,c`.
-fn parse_seeds(text: &str) -> Result<Vec<u64>, uav_cli::error::UsageError> {
+fn parse_seeds(text: &str) -> Result<Vec<u64>, RunError> {
     let bad = || {
-        uav_cli::error::UsageError::new(format!(
+        RunError::usage(format!(
             "invalid value '{text}' for '--seeds' (accepted: a range A..B with A < B, or a list like 0,3,7)"
         ))
     };
@@ -635,95 +639,97 @@ fn parse_seeds(text: &str) -> Result<Vec<u64>, uav_cli::error::UsageError> {
     text.split(',').map(|s| s.trim().parse().map_err(|_| bad())).collect()
 }
 
-fn reproduce_command(args: ReproduceArgs) -> anyhow::Result<()> {
-    let jobs = args.jobs.unwrap_or_else(uav_cli::parallel::default_jobs);
+fn reproduce_command(args: ReproduceArgs) -> Result<()> {
+    let jobs = args.jobs.unwrap_or_else(uav_run::parallel::default_jobs);
     if jobs == 0 {
-        return Err(
-            uav_cli::error::UsageError::new("invalid value '0' for '--jobs' (accepted: an integer >= 1)").into()
-        );
+        return Err(RunError::usage("invalid value '0' for '--jobs' (accepted: an integer >= 1)"));
     }
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(&args.what));
     if args.what == "fig-5.3" {
         return ftc_reproduce_command(args, out, jobs);
     }
     if args.what == "table-4.1" {
-        let opts = uav_cli::formation::Options {
+        let opts = uav_run::formation::Options {
             seeds: parse_seeds(args.seeds.as_deref().unwrap_or("0..3"))?,
             episodes_per_case: args.episodes.unwrap_or(2_000),
             cases: args.cases,
-            variants: uav_cli::formation::parse_variants(
+            variants: uav_run::formation::parse_variants(
                 args.variants.as_deref().unwrap_or("td3:per-dcrb,td3:per,td3:uniform,ddpg:uniform"),
             )?,
             out,
             jobs,
-            progress: true,
+            control: control(false),
             sets: args.sets,
         };
-        let report = uav_cli::formation::reproduce_table_4_1(&opts)?;
+        let report = uav_run::formation::reproduce_table_4_1(&opts)?;
         if args.json {
             println!("{}", serde_json::to_string(&report)?);
         } else {
-            print!("{}", uav_cli::formation::format_report(&report));
+            print!("{}", uav_run::formation::format_report(&report));
         }
         return Ok(());
     }
     if args.what == "fig-4.28" {
         if args.variants.is_some() || args.cases != 3 || args.episodes.is_some() || args.seeds.is_some() {
-            return Err(uav_cli::error::UsageError::new(
+            return Err(RunError::usage(
                 "--variants, --cases, --episodes and --seeds do not apply to fig-4.28 (it takes --seed, --trials, --set and --jobs)",
-            )
-            .into());
+            ));
         }
         let trials = match args.trials {
             None => 100,
             Some(n) if (1..=1_000_000).contains(&n) => n as u32,
             Some(n) => {
-                return Err(uav_cli::error::UsageError::new(format!(
+                return Err(RunError::usage(format!(
                     "invalid value '{n}' for '--trials' (accepted: an integer in 1..=1000000)"
-                ))
-                .into());
+                )));
             }
         };
-        let opts = uav_cli::landing::ReproduceOptions { seed: args.seed, trials, out, jobs, sets: args.sets };
-        let report = uav_cli::landing::reproduce(&opts)?;
+        let opts = uav_run::landing::ReproduceOptions {
+            seed: args.seed,
+            trials,
+            out,
+            jobs,
+            sets: args.sets,
+            control: control(false),
+        };
+        let report = uav_run::landing::reproduce(&opts)?;
         if args.json {
             println!("{}", serde_json::to_string(&report)?);
         } else {
-            print!("{}", uav_cli::landing::format_report(&report));
+            print!("{}", uav_run::landing::format_report(&report));
         }
         return Ok(());
     }
     if args.trials.is_some() {
-        return Err(uav_cli::error::UsageError::new("--trials applies only to fig-4.28").into());
+        return Err(RunError::usage("--trials applies only to fig-4.28"));
     }
     if args.variants.is_some() || !args.sets.is_empty() || args.cases != 3 {
-        return Err(uav_cli::error::UsageError::new("--variants, --set and --cases apply only to table-4.1").into());
+        return Err(RunError::usage("--variants, --set and --cases apply only to table-4.1"));
     }
     if args.what == "fig-4.4" {
-        let opts = uav_cli::path_following::Options {
+        let opts = uav_run::path_following::Options {
             seeds: parse_seeds(args.seeds.as_deref().unwrap_or("0..5"))?,
             episodes: args.episodes.unwrap_or(2_000),
             out,
             jobs,
             eval_episodes: 10,
-            progress: true,
+            control: control(false),
         };
-        let report = uav_cli::path_following::reproduce_fig_4_4(&opts)?;
+        let report = uav_run::path_following::reproduce_fig_4_4(&opts)?;
         if args.json {
             println!("{}", serde_json::to_string(&report)?);
         } else {
-            print!("{}", uav_cli::path_following::format_report(&report, opts.episodes));
+            print!("{}", uav_run::path_following::format_report(&report, opts.episodes));
         }
         return Ok(());
     }
     if args.what != "table-3.3" {
-        return Err(uav_cli::error::UsageError::new(format!(
+        return Err(RunError::usage(format!(
             "invalid value '{}' for what to reproduce (accepted: table-3.3, fig-4.4, table-4.1, fig-4.28, fig-5.3)",
             args.what
-        ))
-        .into());
+        )));
     }
-    let rows = uav_cli::planner::reproduce_table_3_3(args.episodes, args.seed)?;
+    let rows = uav_run::planner::reproduce_table_3_3(args.episodes, args.seed)?;
     if args.json {
         println!("{}", serde_json::to_string(&rows)?);
         return Ok(());
@@ -812,11 +818,11 @@ fn bench_command(args: BenchArgs) -> ExitCode {
     }
     match args.target {
         BenchTarget::Dynamics => {
-            let report = uav_cli::bench::dynamics(args.seconds);
+            let report = uav_run::bench::dynamics(args.seconds);
             print!("{report}");
         }
         BenchTarget::Rl => {
-            let known: Vec<&str> = uav_cli::bench::RL_CONFIGS.iter().map(|c| c.name).collect();
+            let known: Vec<&str> = uav_run::bench::RL_CONFIGS.iter().map(|c| c.name).collect();
             for c in &args.configs {
                 if !known.contains(&c.as_str()) {
                     eprintln!("error: invalid value '{c}' for '--configs' (accepted: {})", known.join(", "));
@@ -829,21 +835,21 @@ fn bench_command(args: BenchArgs) -> ExitCode {
                     return ExitCode::from(2);
                 }
             }
-            println!("{}", uav_cli::bench::machine_line());
+            println!("{}", uav_run::bench::machine_line());
             let configs: Vec<&str> = args.configs.iter().map(String::as_str).collect();
             let algos: Vec<&str> = args.algos.iter().map(String::as_str).collect();
-            uav_cli::bench::rl(&configs, &algos, args.seed, |row| println!("{row}"));
+            uav_run::bench::rl(&configs, &algos, args.seed, |row| println!("{row}"));
         }
         BenchTarget::Logging => {
-            println!("{}", uav_cli::bench::machine_line());
+            println!("{}", uav_run::bench::machine_line());
             let scratch = std::env::temp_dir().join(format!("uav-bench-logging-{}", std::process::id()));
-            let result = uav_cli::bench_logging::logging(uav_cli::bench_logging::CASES, args.seed, &scratch, |row| {
+            let result = uav_run::bench_logging::logging(uav_run::bench_logging::CASES, args.seed, &scratch, |row| {
                 println!("{row}")
             });
             std::fs::remove_dir_all(&scratch).ok();
             if let Err(e) = result {
-                eprintln!("error: {e:#}");
-                return ExitCode::from(uav_cli::error::exit_code(&e));
+                eprintln!("error: {e}");
+                return ExitCode::from(if e.is_usage() { 2 } else { 1 });
             }
         }
     }
@@ -851,7 +857,7 @@ fn bench_command(args: BenchArgs) -> ExitCode {
 }
 
 /// The config overrides and run options that `uav train`'s flags give.
-fn train_inputs(args: TrainArgs) -> anyhow::Result<(Overrides, TrainOptions)> {
+fn train_inputs(args: TrainArgs) -> Result<(Overrides, TrainOptions)> {
     let overrides = Overrides {
         file: args.config,
         algo: args.algo,
@@ -860,16 +866,16 @@ fn train_inputs(args: TrainArgs) -> anyhow::Result<(Overrides, TrainOptions)> {
         steps: args.steps,
         episodes: args.episodes,
         sets: match &args.buffer {
-            Some(kind) => std::iter::once(uav_cli::config::buffer_set(kind)?).chain(args.sets).collect(),
+            Some(kind) => std::iter::once(uav_run::config::buffer_set(kind)?).chain(args.sets).collect(),
             None => args.sets,
         },
     };
-    Ok((overrides, TrainOptions { out: args.out, force: args.force, progress: !args.quiet, bar: None }))
+    Ok((overrides, TrainOptions { out: args.out, force: args.force, control: control(args.quiet) }))
 }
 
-fn ftc_train_command(args: TrainArgs) -> anyhow::Result<()> {
+fn ftc_train_command(args: TrainArgs) -> Result<()> {
     let (overrides, opts) = train_inputs(args)?;
-    let r = uav_cli::ftc::train(&overrides, &opts)?;
+    let r = uav_run::ftc::train(&overrides, &opts)?;
     for (name, s) in [("lon", &r.lon), ("lat", &r.lat)] {
         eprintln!("trained the {name} agent: {} steps in {:.1} s", s.steps, s.wall_s);
     }
@@ -883,38 +889,38 @@ fn ftc_eval_command(
     json: bool,
     out: Option<&std::path::Path>,
     no_log: bool,
-) -> anyhow::Result<()> {
+) -> Result<()> {
     // Unless --no-log, every step of the four flights is logged as the other tasks'
     // evaluations are, into RUN_DIR/eval/fault-<name> by default.
     let e = if no_log {
-        uav_cli::ftc::evaluate(dir, fault)?
+        uav_run::ftc::evaluate(dir, fault)?
     } else {
         let name = format!("fault-{}", fault.unwrap_or("none").replace([':', '=', ',', '/'], "_"));
         let out = out.map(PathBuf::from).unwrap_or_else(|| dir.join("eval").join(name));
-        uav_cli::ftc::evaluate_logged(dir, fault, &out)?
+        uav_run::ftc::evaluate_logged(dir, fault, &out)?
     };
     if json {
         println!("{}", serde_json::to_string(&e)?);
     } else {
-        print!("{}", uav_cli::ftc::format_evaluation(&e));
+        print!("{}", uav_run::ftc::format_evaluation(&e));
     }
     Ok(())
 }
 
-fn ftc_reproduce_command(args: ReproduceArgs, out: PathBuf, jobs: usize) -> anyhow::Result<()> {
-    let opts = uav_cli::ftc::ReproduceOptions {
+fn ftc_reproduce_command(args: ReproduceArgs, out: PathBuf, jobs: usize) -> Result<()> {
+    let opts = uav_run::ftc::ReproduceOptions {
         seeds: parse_seeds(args.seeds.as_deref().unwrap_or("0..3"))?,
         episodes: args.episodes,
         out,
         jobs,
-        progress: true,
+        control: control(false),
         sets: args.sets,
     };
-    let report = uav_cli::ftc::reproduce(&opts)?;
+    let report = uav_run::ftc::reproduce(&opts)?;
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
-        print!("{}", uav_cli::ftc::format_report(&report));
+        print!("{}", uav_run::ftc::format_report(&report));
     }
     Ok(())
 }

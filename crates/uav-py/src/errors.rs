@@ -5,6 +5,7 @@ use pyo3::prelude::*;
 use pyo3::{PyErr, create_exception, exceptions::PyException};
 use uav_planner::PlannerError;
 use uav_rl::RlError;
+use uav_run::RunError;
 
 create_exception!(uav, UavError, PyException, "Base class of every error raised by the uav package.");
 create_exception!(
@@ -58,25 +59,37 @@ pub fn planner_err(e: PlannerError) -> PyErr {
     }
 }
 
-/// The Python exception for an error of the command-line library: bad input becomes a
-/// `ConfigError` (the command line's exit code 2), the typed errors of the crates keep
-/// their kind, anything else is a plain `UavError`.
-pub fn cli_err(e: anyhow::Error) -> PyErr {
-    let e = match e.downcast::<RlError>() {
-        Ok(rl) => return rl_err(rl),
-        Err(e) => e,
-    };
-    let e = match e.downcast::<PlannerError>() {
-        Ok(p) => return planner_err(p),
-        Err(e) => e,
-    };
-    if e.downcast_ref::<uav_cli::error::UsageError>().is_some() {
-        return ConfigError::new_err(format!("{e:#}"));
+/// The Python exception for an error of the run machinery: bad input becomes a
+/// `ConfigError` (the command line's exit code 2), the typed errors of the crates below
+/// keep their kind, file errors are `FileError`s, anything else is a plain `UavError`.
+pub fn run_err(e: RunError) -> PyErr {
+    if e.is_usage() {
+        return ConfigError::new_err(e.to_string());
     }
-    if e.downcast_ref::<std::io::Error>().is_some() {
-        return FileError::new_err(format!("{e:#}"));
+    let msg = e.to_string();
+    match e.root() {
+        RunError::Rl(rl) => rl_err_with(rl, msg),
+        RunError::Planner(p) => planner_err_with(p, msg),
+        RunError::Io { .. } => FileError::new_err(msg),
+        _ => UavError::new_err(msg),
     }
-    UavError::new_err(format!("{e:#}"))
+}
+
+fn rl_err_with(e: &RlError, msg: String) -> PyErr {
+    match e {
+        RlError::InvalidConfig { .. } | RlError::Dynamics(_) => ConfigError::new_err(msg),
+        RlError::InvalidState(_) => StateError::new_err(msg),
+        RlError::Io { .. } | RlError::BadFile { .. } => FileError::new_err(msg),
+        RlError::Internal(_) => InternalError::new_err(msg),
+    }
+}
+
+fn planner_err_with(e: &PlannerError, msg: String) -> PyErr {
+    match e {
+        PlannerError::Scenario { .. } => ScenarioError::new_err(msg),
+        PlannerError::InvalidConfig { .. } => ConfigError::new_err(msg),
+        PlannerError::Io { .. } | PlannerError::BadFile { .. } => FileError::new_err(msg),
+    }
 }
 
 /// A `ConfigError` with `msg`.

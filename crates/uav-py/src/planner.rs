@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use uav_planner::{PlannerKind, RandomScenarioConfig, Scenario, TrainedPlanner, fly, make_planner, scenario_from_spec};
 
-use crate::errors::{self, InternalError, cli_err, planner_err};
+use crate::errors::{self, InternalError, planner_err, run_err};
 use crate::json::json_to_py;
 
 /// Flies one scenario — `spec` (`builtin:N`, `random:SEED` or a JSON file's path) or
@@ -53,8 +53,10 @@ pub fn train_planner<'py>(
     force: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let run = py
-        .detach(|| uav_cli::planner::train_planner(reward, episodes_per_phase, seed, out, force, false))
-        .map_err(cli_err)?;
+        .detach(|| {
+            uav_run::planner::train_planner(reward, episodes_per_phase, seed, out, force, &uav_run::progress::silent())
+        })
+        .map_err(run_err)?;
     let v = serde_json::to_value(&run).map_err(|e| InternalError::new_err(e.to_string()))?;
     json_to_py(py, &v)
 }

@@ -1,23 +1,68 @@
-//! Training from Python through the same run orchestration as `uav train`, so a run
-//! started here writes exactly the run directory the command line writes.
+//! Training from Python through the same run machinery as `uav train`, so a run started
+//! here writes exactly the run directory the command line writes.
 //!
-//! The GIL is released for the whole run. Ctrl-C reaches the run the way it reaches
-//! `uav train`: the run stops at the next step, writes a checkpoint and marks itself
-//! `interrupted` (resumable); the Python side then restores its own SIGINT handler and
-//! raises `KeyboardInterrupt` (see `python/uav/training.py`).
+//! The run works on a thread of its own with the GIL released, while the calling thread
+//! waits for it and, every few tens of milliseconds, takes the GIL to let Python run its
+//! signal handlers. When one raises (Ctrl-C raises `KeyboardInterrupt`), the run's stop
+//! token is raised: the run writes a checkpoint, marks itself `interrupted` and returns,
+//! and the call returns its summary with `complete = False` (the Python side raises
+//! `KeyboardInterrupt` from it, see `python/uav/training.py`). Every call has a token of
+//! its own, so a process can interrupt one training and start another.
 
 use std::path::PathBuf;
+use std::sync::mpsc;
+use std::time::Duration;
 
 use pyo3::prelude::*;
-use uav_cli::config::Overrides;
-use uav_cli::run::{self, TrainOptions};
+use uav_run::config::Overrides;
+use uav_run::progress::{Progress, lines, silent};
+use uav_run::run::{self, Control, TrainOptions};
+use uav_run::stop::StopToken;
 
-use crate::errors::{InternalError, cli_err};
+use crate::errors::{InternalError, run_err};
 use crate::json::json_to_py;
 
-fn summary<'py>(py: Python<'py>, s: &run::TrainSummary) -> PyResult<Bound<'py, PyAny>> {
+/// How often the waiting thread looks for pending signals.
+const SIGNAL_POLL: Duration = Duration::from_millis(20);
+
+fn summary<'py>(py: Python<'py>, s: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
     let v = serde_json::to_value(s).map_err(|e| InternalError::new_err(e.to_string()))?;
     json_to_py(py, &v)
+}
+
+fn progress(show: bool) -> Progress {
+    if show { lines() } else { silent() }
+}
+
+/// Runs `work` on a worker thread with the GIL released; a Python exception raised by a
+/// signal handler meanwhile raises `stop` (the work then ends early, cleanly). Returns what
+/// the work returned; the pending exception is dropped, the caller reports the
+/// interruption itself.
+pub(crate) fn interruptible<T: Send>(py: Python<'_>, stop: &StopToken, work: impl FnOnce() -> T + Send) -> PyResult<T> {
+    std::thread::scope(|s| {
+        let (tx, rx) = mpsc::channel();
+        let worker = s.spawn(move || {
+            let out = work();
+            let _ = tx.send(());
+            out
+        });
+        let mut rx = rx;
+        loop {
+            // The receiver travels into the GIL-free section and back: a shared reference
+            // to it cannot cross threads.
+            let (done, back) = py.detach(move || (rx.recv_timeout(SIGNAL_POLL), rx));
+            rx = back;
+            match done {
+                Ok(()) | Err(mpsc::RecvTimeoutError::Disconnected) => break,
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    if py.check_signals().is_err() {
+                        stop.stop();
+                    }
+                }
+            }
+        }
+        worker.join().map_err(|_| InternalError::new_err("the training thread panicked"))
+    })
 }
 
 /// Starts a run of `task`; `sets` are `KEY=VALUE` overrides as `uav train --set` takes
@@ -40,8 +85,10 @@ pub fn train_run<'py>(
     progress: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let overrides = Overrides { file: config_file, algo, preset, seed, steps, episodes, sets };
-    let opts = TrainOptions { out, force, progress, bar: None };
-    let s = py.detach(|| run::train_new(&task, &overrides, &opts)).map_err(cli_err)?;
+    let stop = StopToken::new();
+    let control = Control { progress: self::progress(progress), label: String::new(), stop: stop.clone() };
+    let opts = TrainOptions { out, force, control };
+    let s = interruptible(py, &stop, || run::train_new(&task, &overrides, &opts))?.map_err(run_err)?;
     summary(py, &s)
 }
 
@@ -49,7 +96,9 @@ pub fn train_run<'py>(
 #[pyfunction]
 #[pyo3(signature = (run_dir, progress = false))]
 pub fn resume_run(py: Python<'_>, run_dir: PathBuf, progress: bool) -> PyResult<Bound<'_, PyAny>> {
-    let s = py.detach(|| run::resume(&run_dir, progress)).map_err(cli_err)?;
+    let stop = StopToken::new();
+    let control = Control { progress: self::progress(progress), label: String::new(), stop: stop.clone() };
+    let s = interruptible(py, &stop, || run::resume(&run_dir, &control))?.map_err(run_err)?;
     summary(py, &s)
 }
 
@@ -57,9 +106,8 @@ pub fn resume_run(py: Python<'_>, run_dir: PathBuf, progress: bool) -> PyResult<
 #[pyfunction]
 #[pyo3(signature = (run_dir, episodes = 10, seed = 0))]
 pub fn eval_run(py: Python<'_>, run_dir: PathBuf, episodes: u32, seed: u64) -> PyResult<Bound<'_, PyAny>> {
-    let s = py.detach(|| run::eval(&run_dir, episodes, seed)).map_err(cli_err)?;
-    let v = serde_json::to_value(&s).map_err(|e| InternalError::new_err(e.to_string()))?;
-    json_to_py(py, &v)
+    let s = py.detach(|| run::eval(&run_dir, episodes, seed)).map_err(run_err)?;
+    summary(py, &s)
 }
 
 /// Adds the training functions to the module.

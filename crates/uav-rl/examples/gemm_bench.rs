@@ -1,5 +1,5 @@
-//! Throughput of the dense-layer kernels, single-threaded, against the naive loops and two
-//! gemm crates: GFLOP/s per shape (batch × in × out) and operation, then whole-network and
+//! Throughput of the dense-layer kernels, single-threaded, against the naive loops and the
+//! matrixmultiply crate: GFLOP/s per shape (batch × in × out) and operation, then whole-network and
 //! whole-TD3-update rates.
 //!
 //! `cargo run --release -p uav-rl --example gemm_bench [-- --quick] [--td3]`: `--quick`
@@ -26,7 +26,6 @@ const EXTRA: [(usize, usize, usize); 5] = [(100, 4, 64), (100, 64, 1), (256, 21,
 enum Candidate {
     Naive,
     MatrixMultiply,
-    Gemm,
     Ours(Isa),
 }
 
@@ -35,7 +34,6 @@ impl Candidate {
         match self {
             Candidate::Naive => "naive".into(),
             Candidate::MatrixMultiply => "matrixmultiply".into(),
-            Candidate::Gemm => "gemm".into(),
             Candidate::Ours(isa) => format!("ours/{}", isa.name()),
         }
     }
@@ -153,7 +151,7 @@ impl Strided<'_> {
 }
 
 /// `c = a · b` (`c += a · b` when `accumulate`), `a` `m × k`, `b` `k × n`, `c` row-major
-/// with row stride `ldc`, through one of the gemm crates on one thread.
+/// with row stride `ldc`, through matrixmultiply on one thread.
 #[allow(unsafe_code, clippy::too_many_arguments)]
 fn product(
     lib: Candidate,
@@ -189,32 +187,7 @@ fn product(
                 1,
             )
         },
-        // SAFETY: as above; `gemm` computes dst = alpha dst + beta lhs rhs, and with
-        // `Parallelism::None` runs on this thread only.
-        Candidate::Gemm => unsafe {
-            gemm::gemm(
-                m,
-                n,
-                k,
-                c.as_mut_ptr(),
-                1,
-                ldc as isize,
-                accumulate,
-                a.data.as_ptr(),
-                a.cs as isize,
-                a.rs as isize,
-                b.data.as_ptr(),
-                b.cs as isize,
-                b.rs as isize,
-                beta,
-                1.0,
-                false,
-                false,
-                false,
-                gemm::Parallelism::None,
-            )
-        },
-        _ => unreachable!("not a gemm crate"),
+        _ => unreachable!("not a matrix-product crate"),
     }
 }
 
@@ -284,7 +257,7 @@ fn main() {
 
 /// GFLOP/s per layer shape and candidate, then whole networks.
 fn layers(samples: usize, min_sample: Duration) {
-    let mut candidates = vec![Candidate::Naive, Candidate::MatrixMultiply, Candidate::Gemm];
+    let mut candidates = vec![Candidate::Naive, Candidate::MatrixMultiply];
     candidates.extend(Isa::ALL.into_iter().filter(|i| i.is_available()).map(Candidate::Ours));
     println!("\nGFLOP/s, best of {samples}; fwd = x·wᵀ+b, gW = δᵀ·x, dx = δ·w, layer = all three");
     print!("{:>15}", "batch×in×out");

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Result, bail};
+use crate::error::{Result, RunError};
 
 use crate::plot::{Panel, Series, moving_average, write_png};
 use crate::sinks::trace::Trace;
@@ -17,7 +17,8 @@ const FIXED_COLUMNS: [&str; 9] =
     ["episode", "step", "return", "length", "terminated", "success", "critic_loss", "actor_loss", "buffer"];
 
 fn header(path: &Path) -> Result<Vec<String>> {
-    let text = std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| RunError::failed(format!("cannot read {}: {e}", path.display())))?;
     Ok(text.lines().next().unwrap_or_default().split(',').map(String::from).collect())
 }
 
@@ -187,13 +188,13 @@ fn group_key(dir: &Path) -> Result<(String, String)> {
 /// band between the lowest and the highest. Returns the file written.
 pub fn overlay(dirs: &[PathBuf], column: &str, window: usize, out: &Path) -> Result<PathBuf> {
     if dirs.is_empty() {
-        bail!("no run directories given");
+        return Err(RunError::failed("no run directories given"));
     }
     let mut groups: Vec<(String, String, Vec<Vec<f64>>)> = Vec::new();
     for d in dirs {
         let (key, label) = group_key(d)?;
         let mut y = crate::run::read_csv_columns(&d.join("metrics.csv"), &[column])
-            .map_err(|e| crate::error::UsageError::new(format!("{e:#} (use --column with one of its columns)")))?
+            .map_err(|e| crate::error::RunError::usage(format!("{e:#} (use --column with one of its columns)")))?
             .remove(0);
         if column == "success" {
             y.iter_mut().for_each(|v| *v *= 100.0);

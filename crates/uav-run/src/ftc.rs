@@ -25,7 +25,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use serde::Serialize;
 use uav_dynamics::control::ftc_pid::{FtcPid, FtcPidConfig};
 use uav_rl::policy::Policy;
@@ -34,7 +34,7 @@ use uav_rl::tasks::ftc::{Axis, ChannelFigures, FtcConfig, FtcEnv, ProfileKind};
 use uav_rl::{Env, ResetOptions};
 
 use crate::config::{self, Overrides, RunConfig};
-use crate::error::UsageError;
+use crate::error::RunError;
 use crate::plot::{self, Panel, Series};
 use crate::run::{self, TrainOptions, TrainSummary};
 use crate::sinks::Recorder;
@@ -67,14 +67,14 @@ pub fn preset(c: &mut RunConfig) {
 }
 
 /// Checks the `[ftc]` section: present and valid for the ftc tasks, absent otherwise.
-pub fn check_config(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<(), UsageError> {
+pub fn check_config(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<(), RunError> {
     let is_ftc = c.task.starts_with("ftc-");
     match (&c.ftc, is_ftc) {
         (Some(_), false) => {
-            Err(UsageError::new(format!("{}: section [ftc] does not apply to task '{}'", source("ftc"), c.task)))
+            Err(RunError::usage(format!("{}: section [ftc] does not apply to task '{}'", source("ftc"), c.task)))
         }
-        (None, true) => Err(UsageError::new("missing section [ftc]")),
-        (Some(f), true) => f.validate().map_err(|e| UsageError::new(format!("{}: [ftc] {e}", source("ftc")))),
+        (None, true) => Err(RunError::usage("missing section [ftc]")),
+        (Some(f), true) => f.validate().map_err(|e| RunError::usage(format!("{}: [ftc] {e}", source("ftc")))),
         (None, false) => Ok(()),
     }
 }
@@ -84,12 +84,12 @@ fn axis_of(task: &str) -> Axis {
 }
 
 /// `cfg` set to fly the evaluation references under the fault scenario `spec`.
-pub fn with_scenario(mut cfg: FtcConfig, spec: &str, flag: &str) -> Result<FtcConfig, UsageError> {
-    let (mode, custom) = parse_scenario(spec).map_err(|e| UsageError::new(format!("{flag}: {e}")))?;
+pub fn with_scenario(mut cfg: FtcConfig, spec: &str, flag: &str) -> Result<FtcConfig, RunError> {
+    let (mode, custom) = parse_scenario(spec).map_err(|e| RunError::usage(format!("{flag}: {e}")))?;
     cfg.faults.mode = mode;
     cfg.faults.custom = custom;
     cfg.reference.profile = ProfileKind::Evaluation;
-    cfg.validate().map_err(|e| UsageError::new(format!("{flag}: {e}")))?;
+    cfg.validate().map_err(|e| RunError::usage(format!("{flag}: {e}")))?;
     Ok(cfg)
 }
 
@@ -100,15 +100,15 @@ pub fn env_for_run(c: &RunConfig, seed: u64, scenario: Option<&str>) -> Result<F
     if let Some(s) = scenario {
         cfg = with_scenario(cfg, s, "--scenario")?;
     }
-    Ok(FtcEnv::new(axis_of(&c.task), cfg, seed).map_err(|e| UsageError::new(format!("[ftc] {e}")))?)
+    FtcEnv::new(axis_of(&c.task), cfg, seed).map_err(|e| RunError::usage(format!("[ftc] {e}")))
 }
 
 /// The `--set` entry `--robust-terms` stands for; an error for tasks without robust terms.
-pub fn robust_terms_set(task: Option<&str>, robust: Option<bool>) -> Result<Option<String>, UsageError> {
+pub fn robust_terms_set(task: Option<&str>, robust: Option<bool>) -> Result<Option<String>, RunError> {
     match (robust, task) {
         (None, _) => Ok(None),
         (Some(r), Some("ftc" | "ftc-lon" | "ftc-lat")) => Ok(Some(format!("ftc.robust_terms={r}"))),
-        (Some(_), t) => Err(UsageError::new(format!(
+        (Some(_), t) => Err(RunError::usage(format!(
             "--robust-terms applies only to the fault-tolerant control tasks (ftc, ftc-lon, ftc-lat), not to '{}'",
             t.unwrap_or("--resume")
         ))),
@@ -145,16 +145,15 @@ pub fn train(overrides: &Overrides, opts: &TrainOptions) -> Result<TrainReport> 
     });
     if dir.exists() && std::fs::read_dir(&dir).map(|mut d| d.next().is_some()).unwrap_or(true) {
         if !opts.force {
-            return Err(UsageError::new(format!(
+            return Err(RunError::usage(format!(
                 "run directory '{}' already exists and is not empty (use --force to overwrite it)",
                 dir.display()
-            ))
-            .into());
+            )));
         }
         std::fs::remove_dir_all(&dir).with_context(|| format!("cannot clear {}", dir.display()))?;
     }
     write_marker(&dir, robust, lon_cfg.seed)?;
-    let sub = |name: &str| TrainOptions { out: Some(dir.join(name)), force: true, progress: opts.progress, bar: None };
+    let sub = |name: &str| TrainOptions { out: Some(dir.join(name)), force: true, control: opts.control.clone() };
     let lon = run::train_new("ftc-lon", overrides, &sub("lon"))?;
     let lat = run::train_new("ftc-lat", overrides, &sub("lat"))?;
     Ok(TrainReport { run_dir: dir, lon, lat })
@@ -205,7 +204,7 @@ fn fly_logged(
     rec: &mut Recorder,
     episode: u64,
 ) -> Result<AxisFlight> {
-    let mut env = FtcEnv::new(axis, cfg.clone(), 0).map_err(|e| UsageError::new(format!("[ftc] {e}")))?;
+    let mut env = FtcEnv::new(axis, cfg.clone(), 0).map_err(|e| RunError::usage(format!("[ftc] {e}")))?;
     let mut obs = vec![0.0f32; env.observation_space().dim()];
     let mut action = vec![0.0f32; env.action_space().dim()];
     env.reset(Some(0), &ResetOptions::default(), &mut obs)?;
@@ -217,15 +216,14 @@ fn fly_logged(
     let mut policy = match controller {
         Controller::Policy(p) => {
             if p.meta.obs_dim != obs.len() || p.meta.action_dim != action.len() {
-                return Err(UsageError::new(format!(
+                return Err(RunError::usage(format!(
                     "the {} policy takes {} observations and {} actions, the task has {} and {} (trained with other robust-term settings?)",
                     axis.task(),
                     p.meta.obs_dim,
                     p.meta.action_dim,
                     obs.len(),
                     action.len()
-                ))
-                .into());
+                )));
             }
             Some(p)
         }
@@ -354,15 +352,15 @@ pub fn fly_pid(cfg: &FtcConfig) -> Result<Flight> {
 /// The evaluation config of an ftc directory: its lon run's `[ftc]` with the scenario.
 pub fn eval_config(dir: &Path, fault: &str) -> Result<FtcConfig> {
     let c = config::load_resolved(&dir.join("lon").join("config.toml"))?;
-    let base = c.ftc.ok_or_else(|| UsageError::new(format!("{}: no [ftc] section", dir.join("lon").display())))?;
-    Ok(with_scenario(base, fault, "--fault")?)
+    let base = c.ftc.ok_or_else(|| RunError::usage(format!("{}: no [ftc] section", dir.join("lon").display())))?;
+    with_scenario(base, fault, "--fault")
 }
 
 /// The two trained agents of the ftc directory `dir`, each with `cfg` as it flies it (its
 /// own run's robust-term setting): `[(lon policy, config), (lat policy, config)]`.
 fn trained_agents(dir: &Path, cfg: &FtcConfig) -> Result<[(Policy, FtcConfig); 2]> {
     let agent = |sub: &str| -> Result<(Policy, FtcConfig)> {
-        let policy = Policy::load(&dir.join(sub)).map_err(|e| UsageError::new(e.to_string()))?;
+        let policy = Policy::load(&dir.join(sub)).map_err(|e| RunError::usage(e.to_string()))?;
         let rc = config::load_resolved(&dir.join(sub).join("config.toml"))?;
         let robust_terms = rc.ftc.map(|f| f.robust_terms).unwrap_or(true);
         Ok((policy, FtcConfig { robust_terms, ..cfg.clone() }))
@@ -396,7 +394,7 @@ pub struct Evaluation {
 pub fn evaluate_logged(dir: &Path, fault: Option<&str>, out: &Path) -> Result<Evaluation> {
     let e = evaluate(dir, fault)?;
     std::fs::create_dir_all(out)
-        .map_err(|e| UsageError::new(format!("cannot create the evaluation directory '{}': {e}", out.display())))?;
+        .map_err(|e| RunError::usage(format!("cannot create the evaluation directory '{}': {e}", out.display())))?;
     let c = config::load_resolved(&dir.join("lon").join("config.toml"))?;
     let meta = crate::sinks::RunMeta {
         task: "ftc".into(),
@@ -420,11 +418,10 @@ pub fn evaluate_logged(dir: &Path, fault: Option<&str>, out: &Path) -> Result<Ev
 /// Evaluates the ftc directory `dir` (or one of its sub-runs' parents) under `fault`.
 pub fn evaluate(dir: &Path, fault: Option<&str>) -> Result<Evaluation> {
     if !is_ftc_run(dir) {
-        return Err(UsageError::new(format!(
+        return Err(RunError::usage(format!(
             "'{}' is not a directory of `uav train ftc` (no ftc.json); --fault applies to those (a single ftc-lon or ftc-lat run takes --scenario)",
             dir.display()
-        ))
-        .into());
+        )));
     }
     let fault = fault.unwrap_or("none");
     let cfg = eval_config(dir, fault)?;
@@ -495,8 +492,8 @@ pub struct ReproduceOptions {
     pub out: PathBuf,
     /// Runs trained at once.
     pub jobs: usize,
-    /// Print a line per finished run.
-    pub progress: bool,
+    /// Progress and stopping.
+    pub control: run::Control,
     /// `--set` entries for every run.
     pub sets: Vec<String>,
 }
@@ -554,10 +551,10 @@ fn overrides_for(seed: u64, robust: bool, opts: &ReproduceOptions) -> Overrides 
 /// CSV, PNG and JSON files.
 pub fn reproduce(opts: &ReproduceOptions) -> Result<Report> {
     if opts.seeds.is_empty() {
-        return Err(UsageError::new("--seeds: give at least one seed, e.g. --seeds 0..3").into());
+        return Err(RunError::usage("--seeds: give at least one seed, e.g. --seeds 0..3"));
     }
     if opts.episodes == Some(0) {
-        return Err(UsageError::new("invalid value '0' for '--episodes' (accepted: an integer >= 1)").into());
+        return Err(RunError::usage("invalid value '0' for '--episodes' (accepted: an integer >= 1)"));
     }
     let jobs: Vec<(&str, bool, u64, &str)> = VARIANTS
         .iter()
@@ -581,26 +578,25 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<Report> {
                 let s = run::train_new(
                     &task,
                     &o,
-                    &TrainOptions { out: Some(dir.clone()), force: true, progress: false, bar: None },
+                    &TrainOptions { out: Some(dir.clone()), force: true, control: opts.control.quiet() },
                 )?;
                 (s.wall_s, s.steps)
             };
             Ok(TrainedRun { variant: variant.into(), seed, axis: axis.into(), run_dir: dir, wall_s, steps })
         },
         |i, r| {
-            if opts.progress {
-                let (v, _, s, a) = jobs[i];
-                match r {
-                    Ok(t) if t.wall_s > 0.0 => eprintln!(
-                        "[{:>5.0} s] {v} seed {s} {a}: {} steps in {:.1} s",
-                        t0.elapsed().as_secs_f64(),
-                        t.steps,
-                        t.wall_s
-                    ),
-                    Ok(_) => eprintln!("{v} seed {s} {a}: complete run reused"),
-                    Err(e) => eprintln!("{v} seed {s} {a}: failed: {e:#}"),
-                }
-            }
+            let (v, _, s, a) = jobs[i];
+            let line = match r {
+                Ok(t) if t.wall_s > 0.0 => format!(
+                    "[{:>5.0} s] {v} seed {s} {a}: {} steps in {:.1} s",
+                    t0.elapsed().as_secs_f64(),
+                    t.steps,
+                    t.wall_s
+                ),
+                Ok(_) => format!("{v} seed {s} {a}: complete run reused"),
+                Err(e) => format!("{v} seed {s} {a}: failed: {e}"),
+            };
+            opts.control.progress.note(&line);
         },
     );
     let runs = results.into_iter().collect::<Result<Vec<_>>>()?;

@@ -4,18 +4,18 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use serde::Serialize;
 use uav_planner::{
     PlannerError, PlannerKind, RandomScenarioConfig, RewardKind, Table33Row, TrainedPlanner, evaluate_with_baselines,
     fly, make_planner, random_scenarios, scenario_from_spec, table_3_3, train,
 };
 
-use crate::error::UsageError;
+use crate::error::RunError;
 
 /// Bad input (a scenario, a planner file, a value) becomes a usage error with exit code 2.
-fn input(e: PlannerError) -> anyhow::Error {
-    if e.is_input_error() { UsageError::new(e.to_string()).into() } else { e.into() }
+fn input(e: PlannerError) -> RunError {
+    if e.is_input_error() { RunError::usage(e.to_string()) } else { e.into() }
 }
 
 /// Parses `--reward`.
@@ -23,9 +23,7 @@ pub fn reward_kind(name: &str) -> Result<RewardKind> {
     match name {
         "basic" => Ok(RewardKind::Basic),
         "pedestrian" => Ok(RewardKind::Pedestrian),
-        _ => {
-            Err(UsageError::new(format!("invalid value '{name}' for '--reward' (accepted: basic, pedestrian)")).into())
-        }
+        _ => Err(RunError::usage(format!("invalid value '{name}' for '--reward' (accepted: basic, pedestrian)"))),
     }
 }
 
@@ -59,28 +57,27 @@ pub fn train_planner(
     seed: u64,
     out: Option<PathBuf>,
     force: bool,
-    progress: bool,
+    progress: &crate::progress::Progress,
 ) -> Result<PlannerRun> {
     let kind = reward_kind(reward)?;
     if episodes_per_phase == Some(0) {
-        return Err(UsageError::new("invalid value '0' for '--episodes' (accepted: an integer >= 1)").into());
+        return Err(RunError::usage("invalid value '0' for '--episodes' (accepted: an integer >= 1)"));
     }
     let dir = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("planner__{reward}__{seed}")));
     if dir.join("qtable.bin").exists() && !force {
-        return Err(UsageError::new(format!(
+        return Err(RunError::usage(format!(
             "run directory '{}' already holds a planner (use --force to overwrite it)",
             dir.display()
-        ))
-        .into());
+        )));
     }
     std::fs::create_dir_all(&dir)
-        .map_err(|e| UsageError::new(format!("cannot create run directory '{}': {e}", dir.display())))?;
+        .map_err(|e| RunError::usage(format!("cannot create run directory '{}': {e}", dir.display())))?;
     let t0 = Instant::now();
     let mut last_line = Instant::now();
     let trained = train(kind, episodes_per_phase, seed, &mut |p| {
-        if progress && last_line.elapsed().as_secs_f64() > 1.0 {
+        if last_line.elapsed().as_secs_f64() > 1.0 {
             last_line = Instant::now();
-            eprintln!(
+            progress.note(&format!(
                 "{} phase: episode {}/{}, recent success {:.1}%, {} table rows, {:.0} episodes/s",
                 p.phase.name(),
                 p.episodes_done,
@@ -88,7 +85,7 @@ pub fn train_planner(
                 100.0 * p.recent_success_rate,
                 p.table_rows,
                 p.episodes_done as f64 / t0.elapsed().as_secs_f64()
-            );
+            ));
         }
     });
     let saved = trained.save(&dir).map_err(input)?;
@@ -112,11 +109,10 @@ pub fn train_planner(
 
 fn load_policy(kind: PlannerKind, policy: Option<&Path>) -> Result<Option<TrainedPlanner>> {
     match (kind, policy) {
-        (PlannerKind::Qlearning | PlannerKind::Pedestrian, None) => Err(UsageError::new(format!(
+        (PlannerKind::Qlearning | PlannerKind::Pedestrian, None) => Err(RunError::usage(format!(
             "--planner {} needs --policy RUN_DIR (a directory written by `uav train planner`)",
             if kind == PlannerKind::Qlearning { "qlearning" } else { "pedestrian" }
-        ))
-        .into()),
+        ))),
         (_, Some(dir)) => Ok(Some(TrainedPlanner::load(dir).map_err(input)?)),
         (_, None) => Ok(None),
     }
@@ -126,7 +122,7 @@ fn load_policy(kind: PlannerKind, policy: Option<&Path>) -> Result<Option<Traine
 /// `out` when given.
 pub fn plan(spec: &str, planner: &str, policy: Option<&Path>, out: Option<&Path>) -> Result<serde_json::Value> {
     let kind: PlannerKind = planner.parse().map_err(|e: PlannerError| {
-        UsageError::new(format!(
+        RunError::usage(format!(
             "invalid value '{planner}' for '--planner' (accepted: qlearning, pedestrian, astar, apf): {e}"
         ))
     })?;
@@ -146,7 +142,7 @@ pub fn plan(spec: &str, planner: &str, policy: Option<&Path>, out: Option<&Path>
 /// `uav eval planner`: the run's planner beside A* and APF over `count` random scenarios.
 pub fn eval_planner(run_dir: &Path, count: usize, seed: u64) -> Result<serde_json::Value> {
     if count == 0 {
-        return Err(UsageError::new("invalid value '0' for '--count' (accepted: an integer >= 1)").into());
+        return Err(RunError::usage("invalid value '0' for '--count' (accepted: an integer >= 1)"));
     }
     let trained = TrainedPlanner::load(run_dir).map_err(input)?;
     let scenarios = random_scenarios(count, seed, &RandomScenarioConfig::default());

@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::sync::Once;
 
-use anyhow::{Context, Result, anyhow};
+use crate::error::{Context, Result, RunError};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
@@ -105,7 +105,7 @@ pub fn write_png(path: &Path, panels: &[Panel], columns: usize, width: u32, heig
     let tmp = path.with_file_name(format!(".{name}.partial.png"));
     {
         let root = BitMapBackend::new(&tmp, (width, height)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        root.fill(&WHITE).map_err(|e| RunError::failed(format!("plot: {e}")))?;
         let columns = columns.max(1);
         let rows = panels.len().div_ceil(columns).max(1);
         let areas = root.split_evenly((rows, columns));
@@ -117,7 +117,7 @@ pub fn write_png(path: &Path, panels: &[Panel], columns: usize, width: u32, heig
                 .x_label_area_size(36)
                 .y_label_area_size(60)
                 .build_cartesian_2d(x0..x1, y0..y1)
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(|e| RunError::failed(format!("plot: {e}")))?;
             chart
                 .configure_mesh()
                 .x_desc(&panel.x_label)
@@ -125,7 +125,7 @@ pub fn write_png(path: &Path, panels: &[Panel], columns: usize, width: u32, heig
                 .label_style((FAMILY, 13))
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(|e| RunError::failed(format!("plot: {e}")))?;
             for (i, s) in panel.series.iter().enumerate() {
                 let color = COLORS[i % COLORS.len()];
                 if let Some((lo, hi)) = &s.band {
@@ -133,11 +133,11 @@ pub fn write_png(path: &Path, panels: &[Panel], columns: usize, width: u32, heig
                     poly.extend(s.points.iter().zip(lo).rev().map(|(&(x, _), &l)| (x, l)));
                     chart
                         .draw_series(std::iter::once(Polygon::new(poly, color.mix(0.18))))
-                        .map_err(|e| anyhow!("{e}"))?;
+                        .map_err(|e| RunError::failed(format!("plot: {e}")))?;
                 }
                 chart
                     .draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(2)))
-                    .map_err(|e| anyhow!("{e}"))?
+                    .map_err(|e| RunError::failed(format!("plot: {e}")))?
                     .label(s.label.clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
             }
@@ -148,10 +148,10 @@ pub fn write_png(path: &Path, panels: &[Panel], columns: usize, width: u32, heig
                     .border_style(BLACK.mix(0.3))
                     .label_font((FAMILY, 13))
                     .draw()
-                    .map_err(|e| anyhow!("{e}"))?;
+                    .map_err(|e| RunError::failed(format!("plot: {e}")))?;
             }
         }
-        root.present().map_err(|e| anyhow!("{e}"))?;
+        root.present().map_err(|e| RunError::failed(format!("plot: {e}")))?;
     }
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
 }
@@ -202,7 +202,7 @@ pub fn write_bars_png(path: &Path, panels: &[BarPanel], width: u32, height: u32)
     let tmp = path.with_file_name(format!(".{name}.partial.png"));
     {
         let root = BitMapBackend::new(&tmp, (width, height)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        root.fill(&WHITE).map_err(|e| RunError::failed(format!("plot: {e}")))?;
         let areas = root.split_evenly((1, panels.len().max(1)));
         for (panel, area) in panels.iter().zip(areas) {
             let n = panel.groups.len().max(1);
@@ -213,7 +213,7 @@ pub fn write_bars_png(path: &Path, panels: &[BarPanel], width: u32, height: u32)
                 .x_label_area_size(40)
                 .y_label_area_size(60)
                 .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), 0.0..panel.y_max)
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(|e| RunError::failed(format!("plot: {e}")))?;
             chart
                 .configure_mesh()
                 .disable_x_mesh()
@@ -230,7 +230,7 @@ pub fn write_bars_png(path: &Path, panels: &[BarPanel], width: u32, height: u32)
                 .label_style((FAMILY, 13))
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(|e| RunError::failed(format!("plot: {e}")))?;
             for (k, seg) in panel.segment_names.iter().enumerate() {
                 let color = COLORS[k % COLORS.len()];
                 let rects: Vec<Rectangle<(f64, f64)>> = panel
@@ -245,7 +245,7 @@ pub fn write_bars_png(path: &Path, panels: &[BarPanel], width: u32, height: u32)
                     .collect();
                 chart
                     .draw_series(rects)
-                    .map_err(|e| anyhow!("{e}"))?
+                    .map_err(|e| RunError::failed(format!("plot: {e}")))?
                     .label(seg.clone())
                     .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled()));
             }
@@ -255,9 +255,9 @@ pub fn write_bars_png(path: &Path, panels: &[BarPanel], width: u32, height: u32)
                 .border_style(BLACK.mix(0.3))
                 .label_font((FAMILY, 13))
                 .draw()
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(|e| RunError::failed(format!("plot: {e}")))?;
         }
-        root.present().map_err(|e| anyhow!("{e}"))?;
+        root.present().map_err(|e| RunError::failed(format!("plot: {e}")))?;
     }
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
 }

@@ -10,7 +10,7 @@ use uav_rl::replay::{DerbConfig, MemoryConfig};
 use uav_rl::tasks::{FormationTaskConfig, PathFollowingConfig};
 use uav_rl::trainer::TrainConfig;
 
-use crate::error::UsageError;
+use crate::error::RunError;
 
 /// Tasks `uav train` knows.
 pub const TASKS: &[&str] = &["pendulum", "path-following", "formation", "landing", "ftc-lon", "ftc-lat"];
@@ -110,7 +110,7 @@ impl RunConfig {
 }
 
 /// The preset values for a task and algorithm.
-pub fn preset(task: &str, algo: &str, preset: &str, seed: u64) -> Result<RunConfig, UsageError> {
+pub fn preset(task: &str, algo: &str, preset: &str, seed: u64) -> Result<RunConfig, RunError> {
     one_of("task", task, TASKS)?;
     one_of_for("--algo", algo, task, algos(task))?;
     one_of_for("--preset", preset, task, presets(task))?;
@@ -300,27 +300,27 @@ fn formation_preset(c: &mut RunConfig) {
     c.formation = Some(FormationTaskConfig::default());
 }
 
-fn one_of_for(what: &str, value: &str, task: &str, accepted: &[&str]) -> Result<(), UsageError> {
+fn one_of_for(what: &str, value: &str, task: &str, accepted: &[&str]) -> Result<(), RunError> {
     if accepted.contains(&value) {
         Ok(())
     } else {
-        Err(UsageError::new(format!("unknown {what} '{value}' for task {task} (accepted: {})", accepted.join(", "))))
+        Err(RunError::usage(format!("unknown {what} '{value}' for task {task} (accepted: {})", accepted.join(", "))))
     }
 }
 
-fn one_of(what: &str, value: &str, accepted: &[&str]) -> Result<(), UsageError> {
+fn one_of(what: &str, value: &str, accepted: &[&str]) -> Result<(), RunError> {
     if accepted.contains(&value) {
         Ok(())
     } else {
-        Err(UsageError::new(format!("unknown {what} '{value}' (accepted: {})", accepted.join(", "))))
+        Err(RunError::usage(format!("unknown {what} '{value}' (accepted: {})", accepted.join(", "))))
     }
 }
 
 /// The `--set` entry that `--buffer KIND` stands for (checked here, so that an unknown kind
 /// is reported as the flag's error).
-pub fn buffer_set(kind: &str) -> Result<String, UsageError> {
+pub fn buffer_set(kind: &str) -> Result<String, RunError> {
     MemoryConfig::by_name(kind).map_err(|_| {
-        UsageError::new(format!("invalid value '{kind}' for '--buffer' (accepted: uniform, per, derb, per-dcrb)"))
+        RunError::usage(format!("invalid value '{kind}' for '--buffer' (accepted: uniform, per, derb, per-dcrb)"))
     })?;
     Ok(format!("train.memory={{ kind = \"{kind}\" }}"))
 }
@@ -345,7 +345,7 @@ pub struct Overrides {
 }
 
 /// Resolves the configuration of a new run of `task`.
-pub fn resolve(task: &str, o: &Overrides) -> Result<RunConfig, UsageError> {
+pub fn resolve(task: &str, o: &Overrides) -> Result<RunConfig, RunError> {
     let file_table = match &o.file {
         Some(path) => Some(read_table(path)?),
         None => None,
@@ -357,13 +357,13 @@ pub fn resolve(task: &str, o: &Overrides) -> Result<RunConfig, UsageError> {
     if let Some(file_task) = from_file("task")
         && file_task != task
     {
-        return Err(UsageError::new(format!(
+        return Err(RunError::usage(format!(
             "{}: key 'task' is '{file_task}' but the command line asks for '{task}'",
             o.file.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
         )));
     }
     let base = preset(task, &algo, &preset_name, 0)?;
-    let mut table = toml::Table::try_from(&base).map_err(|e| UsageError::new(format!("internal: {e}")))?;
+    let mut table = toml::Table::try_from(&base).map_err(|e| RunError::usage(format!("internal: {e}")))?;
     if let Some(ft) = &file_table {
         merge(&mut table, ft);
     }
@@ -384,14 +384,14 @@ pub fn resolve(task: &str, o: &Overrides) -> Result<RunConfig, UsageError> {
     for s in &o.sets {
         let (key, value) = s
             .split_once('=')
-            .ok_or_else(|| UsageError::new(format!("--set '{s}': expected KEY=VALUE, e.g. train.batch_size=64")))?;
+            .ok_or_else(|| RunError::usage(format!("--set '{s}': expected KEY=VALUE, e.g. train.batch_size=64")))?;
         let key = key.trim();
         if key.is_empty() {
-            return Err(UsageError::new(format!("--set '{s}': empty key")));
+            return Err(RunError::usage(format!("--set '{s}': empty key")));
         }
         if ["task", "algo", "preset"].contains(&key) {
             // These pick the preset the other values start from, so a later --set cannot change them.
-            return Err(UsageError::new(format!(
+            return Err(RunError::usage(format!(
                 "--set '{s}': '{key}' chooses the preset's values; give it as --{key} (or the task argument)"
             )));
         }
@@ -411,48 +411,48 @@ pub fn resolve(task: &str, o: &Overrides) -> Result<RunConfig, UsageError> {
 }
 
 /// Reads a resolved `config.toml` back (for `--resume` and `uav eval`).
-pub fn load_resolved(path: &Path) -> Result<RunConfig, UsageError> {
+pub fn load_resolved(path: &Path) -> Result<RunConfig, RunError> {
     let table = read_table(path)?;
     let name = path.display().to_string();
     typed(table, &|_| name.clone())
 }
 
-fn typed(table: toml::Table, source: &dyn Fn(&str) -> String) -> Result<RunConfig, UsageError> {
+fn typed(table: toml::Table, source: &dyn Fn(&str) -> String) -> Result<RunConfig, RunError> {
     let value = toml::Value::Table(table);
     let config: RunConfig = serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
-        UsageError::new(format!("{}: key '{path}': {}", source(&path), e.inner()))
+        RunError::usage(format!("{}: key '{path}': {}", source(&path), e.inner()))
     })?;
     one_of("task", &config.task, TASKS)?;
     one_of_for("algo", &config.algo, &config.task, algos(&config.task))?;
     one_of_for("preset", &config.preset, &config.task, presets(&config.task))?;
-    config.train.validate().map_err(|e| UsageError::new(format!("{}: {e}", source("train"))))?;
+    config.train.validate().map_err(|e| RunError::usage(format!("{}: {e}", source("train"))))?;
     let want = section_of(&config.algo);
     let sections = config.sections();
     if let Some(other) = sections.iter().find(|s| **s != want) {
-        return Err(UsageError::new(format!(
+        return Err(RunError::usage(format!(
             "{}: section [{other}] does not apply to algo '{}' (accepted: [{want}])",
             source(other),
             config.algo,
         )));
     }
     if sections.is_empty() {
-        return Err(UsageError::new(format!("missing section [{want}]")));
+        return Err(RunError::usage(format!("missing section [{want}]")));
     }
     check_task(&config, source)?;
     check_algo(&config).map_err(|(key, value, accepted)| {
-        UsageError::new(format!("{}: invalid value for '{key}': {value} (accepted: {accepted})", source(&key)))
+        RunError::usage(format!("{}: invalid value for '{key}': {value} (accepted: {accepted})", source(&key)))
     })?;
     Ok(config)
 }
 
 /// The task section and the algorithm/buffer combinations each task accepts.
-fn check_task(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<(), UsageError> {
+fn check_task(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<(), RunError> {
     crate::ftc::check_config(c, source)?;
     crate::landing::check_config(c, source)?;
     let kind = c.train.memory.name();
     let combo = |accepted: &str| {
-        Err(UsageError::new(format!(
+        Err(RunError::usage(format!(
             "{}: buffer '{kind}' cannot be used with algo '{}' on {} (accepted: {accepted})",
             source("train.memory"),
             c.algo,
@@ -462,26 +462,26 @@ fn check_task(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<(), Usag
     match c.task.as_str() {
         "path-following" => {
             if c.formation.is_some() {
-                return Err(UsageError::new(format!(
+                return Err(RunError::usage(format!(
                     "{}: section [formation] does not apply to task 'path-following'",
                     source("formation")
                 )));
             }
-            let env = c.path_following.as_ref().ok_or_else(|| UsageError::new("missing section [path_following]"))?;
+            let env = c.path_following.as_ref().ok_or_else(|| RunError::usage("missing section [path_following]"))?;
             env.validate()
-                .map_err(|e| UsageError::new(format!("{}: [path_following] {e}", source("path_following"))))?;
+                .map_err(|e| RunError::usage(format!("{}: [path_following] {e}", source("path_following"))))?;
             match c.algo.as_str() {
                 "derb-ddpg" if kind != "derb" => return combo("derb, which is what derb-ddpg means"),
                 "ddpg" if kind == "derb" => return combo("uniform or per; derb is --algo derb-ddpg"),
                 "dqn" if env.dqn_actions < 2 => {
-                    return Err(UsageError::new(format!(
+                    return Err(RunError::usage(format!(
                         "{}: invalid value for 'path_following.dqn_actions': {} (accepted: an integer >= 2 for dqn)",
                         source("path_following.dqn_actions"),
                         env.dqn_actions
                     )));
                 }
                 "ddpg" | "derb-ddpg" if env.dqn_actions != 0 => {
-                    return Err(UsageError::new(format!(
+                    return Err(RunError::usage(format!(
                         "{}: invalid value for 'path_following.dqn_actions': {} (accepted: 0 for {})",
                         source("path_following.dqn_actions"),
                         env.dqn_actions,
@@ -492,15 +492,15 @@ fn check_task(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<(), Usag
             }
         }
         "formation" => {
-            let env = c.formation.as_ref().ok_or_else(|| UsageError::new("missing section [formation]"))?;
-            env.validate().map_err(|e| UsageError::new(format!("{}: [formation] {e}", source("formation"))))?;
+            let env = c.formation.as_ref().ok_or_else(|| RunError::usage("missing section [formation]"))?;
+            env.validate().map_err(|e| RunError::usage(format!("{}: [formation] {e}", source("formation"))))?;
             if kind == "derb" {
                 return combo(
                     "uniform, per or per-dcrb: derb needs a cross-track error, which only path-following reports",
                 );
             }
             if c.path_following.is_some() {
-                return Err(UsageError::new(format!(
+                return Err(RunError::usage(format!(
                     "{}: section [path_following] does not apply to task 'formation'",
                     source("path_following")
                 )));
@@ -508,14 +508,14 @@ fn check_task(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<(), Usag
         }
         _ => {
             if c.formation.is_some() {
-                return Err(UsageError::new(format!(
+                return Err(RunError::usage(format!(
                     "{}: section [formation] does not apply to task '{}'",
                     source("formation"),
                     c.task
                 )));
             }
             if c.path_following.is_some() {
-                return Err(UsageError::new(format!(
+                return Err(RunError::usage(format!(
                     "{}: section [path_following] does not apply to task '{}'",
                     source("path_following"),
                     c.task
@@ -602,10 +602,10 @@ fn check_algo(c: &RunConfig) -> Result<(), Invalid> {
     Ok(())
 }
 
-fn read_table(path: &Path) -> Result<toml::Table, UsageError> {
+fn read_table(path: &Path) -> Result<toml::Table, RunError> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| UsageError::new(format!("cannot read config file '{}': {e}", path.display())))?;
-    text.parse::<toml::Table>().map_err(|e| UsageError::new(format!("{}: malformed TOML: {e}", path.display())))
+        .map_err(|e| RunError::usage(format!("cannot read config file '{}': {e}", path.display())))?;
+    text.parse::<toml::Table>().map_err(|e| RunError::usage(format!("{}: malformed TOML: {e}", path.display())))
 }
 
 fn merge(base: &mut toml::Table, over: &toml::Table) {

@@ -53,7 +53,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -69,7 +69,7 @@ use uav_rl::trainer::{TrainConfig, TrainState};
 use uav_rl::{Env, ResetOptions};
 
 use crate::config::{self, Overrides, RunConfig};
-use crate::error::UsageError;
+use crate::error::RunError;
 use crate::plot::{BarGroup, BarPanel};
 use crate::run::{self, TrainOptions, TrainSummary};
 use crate::sinks::Recorder;
@@ -176,11 +176,11 @@ pub fn preset(c: &mut RunConfig) {
 
 /// Checks the landing sections of any run config: a landing run needs `[landing]`, other
 /// tasks take neither `[landing]` nor `[tilt]`.
-pub fn check_config(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<(), UsageError> {
+pub fn check_config(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<(), RunError> {
     if c.task != "landing" {
         for (name, present) in [("landing", c.landing.is_some()), ("tilt", c.tilt.is_some())] {
             if present {
-                return Err(UsageError::new(format!(
+                return Err(RunError::usage(format!(
                     "{}: section [{name}] does not apply to task '{}'",
                     source(name),
                     c.task
@@ -189,26 +189,26 @@ pub fn check_config(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<()
         }
         return Ok(());
     }
-    let env = c.landing.as_ref().ok_or_else(|| UsageError::new("missing section [landing]"))?;
-    env.validate().map_err(|e| UsageError::new(format!("{}: [landing] {e}", source("landing"))))?;
+    let env = c.landing.as_ref().ok_or_else(|| RunError::usage("missing section [landing]"))?;
+    env.validate().map_err(|e| RunError::usage(format!("{}: [landing] {e}", source("landing"))))?;
     if let Some(t) = &c.tilt {
         if !TILT_NAMES.contains(&t.stages.as_str()) {
-            return Err(UsageError::new(format!(
+            return Err(RunError::usage(format!(
                 "{}: invalid value for 'tilt.stages': '{}' (accepted: {})",
                 source("tilt.stages"),
                 t.stages,
                 TILT_NAMES.join(", ")
             )));
         }
-        t.transfer.validate().map_err(|e| UsageError::new(format!("{}: [tilt.transfer] {e}", source("tilt"))))?;
+        t.transfer.validate().map_err(|e| RunError::usage(format!("{}: [tilt.transfer] {e}", source("tilt"))))?;
         if t.demo_episodes == 0 || t.bc.epochs == 0 || t.bc.batch_size == 0 {
-            return Err(UsageError::new(format!(
+            return Err(RunError::usage(format!(
                 "{}: tilt.demo_episodes, tilt.bc.epochs and tilt.bc.batch_size must be >= 1",
                 source("tilt")
             )));
         }
         if !(t.demo_noise.is_finite() && t.demo_noise >= 0.0) {
-            return Err(UsageError::new(format!(
+            return Err(RunError::usage(format!(
                 "{}: invalid value for 'tilt.demo_noise': {} (accepted: a number >= 0)",
                 source("tilt.demo_noise"),
                 t.demo_noise
@@ -216,7 +216,7 @@ pub fn check_config(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<()
         }
     }
     if c.train.memory.name() != "uniform" {
-        return Err(UsageError::new(format!(
+        return Err(RunError::usage(format!(
             "{}: buffer '{}' cannot be used on landing (accepted: uniform)",
             source("train.memory"),
             c.train.memory.name()
@@ -243,11 +243,10 @@ pub fn train(overrides: &Overrides, tilt: Option<&str>, opts: &TrainOptions) -> 
     let mut o = overrides.clone();
     if let Some(t) = tilt {
         if !TILT_NAMES.contains(&t) {
-            return Err(UsageError::new(format!(
+            return Err(RunError::usage(format!(
                 "invalid value '{t}' for '--tilt' (accepted: {})",
                 TILT_NAMES.join(", ")
-            ))
-            .into());
+            )));
         }
         o.sets.insert(0, format!("tilt.stages=\"{t}\""));
     }
@@ -257,14 +256,14 @@ pub fn train(overrides: &Overrides, tilt: Option<&str>, opts: &TrainOptions) -> 
     std::fs::remove_dir(dir.join("checkpoints")).ok();
     std::fs::write(dir.join("config.toml"), config::to_toml(&config))
         .with_context(|| format!("cannot write {}", dir.join("config.toml").display()))?;
-    train_stages(&dir, &config, opts.progress)
+    train_stages(&dir, &config, &opts.control)
 }
 
 /// Continues the TILT run in `dir`: complete stages are kept, an interrupted one resumes,
 /// the rest start.
-pub fn resume(dir: &Path, progress: bool) -> Result<TrainSummary> {
+pub fn resume(dir: &Path, control: &run::Control) -> Result<TrainSummary> {
     let config = config::load_resolved(&dir.join("config.toml"))?;
-    train_stages(dir, &config, progress)
+    train_stages(dir, &config, control)
 }
 
 fn write_status(dir: &Path, status: &str, stage: &str, stages: &[&str]) -> Result<()> {
@@ -301,7 +300,7 @@ fn stage_config(top: &RunConfig, stage: &str) -> RunConfig {
     c
 }
 
-fn train_stages(dir: &Path, config: &RunConfig, progress: bool) -> Result<TrainSummary> {
+fn train_stages(dir: &Path, config: &RunConfig, control: &run::Control) -> Result<TrainSummary> {
     let t0 = Instant::now();
     let tilt = config.tilt.clone().unwrap_or_default();
     let stages = stage_names(&tilt.stages);
@@ -315,9 +314,7 @@ fn train_stages(dir: &Path, config: &RunConfig, progress: bool) -> Result<TrainS
         if run::is_complete_with(&sdir, &text) {
             continue;
         }
-        if progress {
-            eprintln!("landing: stage {} of {}: {stage}", i + 1, stages.len());
-        }
+        control.progress.note(&format!("landing: stage {} of {}: {stage}", i + 1, stages.len()));
         let resumable = sdir.join("checkpoints").join("latest").is_file()
             && std::fs::read_to_string(sdir.join("config.toml")).map(|t| t == text).unwrap_or(false);
         let summary = if *stage == "stage1-bc" {
@@ -326,7 +323,7 @@ fn train_stages(dir: &Path, config: &RunConfig, progress: bool) -> Result<TrainS
             clone_expert(&sdir, &scfg, &tilt)?;
             None
         } else if resumable {
-            Some(run::resume(&sdir, progress)?)
+            Some(run::resume(&sdir, control)?)
         } else {
             run::prepare_dir(&sdir, true)?;
             std::fs::write(sdir.join("config.toml"), &text)?;
@@ -335,7 +332,7 @@ fn train_stages(dir: &Path, config: &RunConfig, progress: bool) -> Result<TrainS
                 "stage3-transfer" => transfer_state(&dir.join("stage2-polish"), &scfg)?,
                 _ => scratch_state(&scfg)?,
             };
-            Some(run::run_loop(&sdir, &scfg, state, progress, false)?)
+            Some(run::run_loop(&sdir, &scfg, state, control, false)?)
         };
         if let Some(s) = summary {
             steps += s.steps;
@@ -372,14 +369,13 @@ fn train_stages(dir: &Path, config: &RunConfig, progress: bool) -> Result<TrainS
 pub fn env_for_run(c: &RunConfig, seed: u64, scenario: Option<&str>) -> Result<Landing> {
     let mut cfg = c.landing.clone().unwrap_or_default();
     if let Some(name) = scenario {
-        cfg.motion = MotionChoice::by_name(name).map_err(|e| UsageError::new(format!("--scenario: {e}")))?;
+        cfg.motion = MotionChoice::by_name(name).map_err(|e| RunError::usage(format!("--scenario: {e}")))?;
     }
-    Ok(Landing::new(cfg, seed).map_err(|e| UsageError::new(format!("[landing] {e}")))?)
+    Landing::new(cfg, seed).map_err(|e| RunError::usage(format!("[landing] {e}")))
 }
 
 fn landing_env(c: &RunConfig, seed: u64) -> Result<Landing> {
-    Ok(Landing::new(c.landing.clone().unwrap_or_default(), seed)
-        .map_err(|e| UsageError::new(format!("[landing] {e}")))?)
+    Landing::new(c.landing.clone().unwrap_or_default(), seed).map_err(|e| RunError::usage(format!("[landing] {e}")))
 }
 
 fn policy_meta(c: &RunConfig, actor: &Mlp, env: &Landing) -> PolicyMeta {
@@ -458,7 +454,7 @@ fn clone_expert(dir: &Path, c: &RunConfig, tilt: &TiltConfig) -> Result<()> {
 
 /// Step 2's start: the cloned actor, fresh critics fitted to it, an empty buffer.
 fn polish_state(bc_dir: &Path, c: &RunConfig, tilt: &TiltConfig) -> Result<TrainState<Landing>> {
-    let actor = Policy::load(bc_dir).map_err(|e| UsageError::new(e.to_string()))?.network().clone();
+    let actor = Policy::load(bc_dir).map_err(|e| RunError::usage(e.to_string()))?.network().clone();
     let mut rng = run::loop_rng(c.seed);
     let mut td3 = Td3::with_actor(c.td3.clone().unwrap_or_default(), actor, &mut rng);
     let mut env = landing_env(c, c.seed ^ 0x5851_f42d_4c95_7f2d)?;
@@ -489,8 +485,7 @@ fn polish_state(bc_dir: &Path, c: &RunConfig, tilt: &TiltConfig) -> Result<Train
         td3.update_critics(&batch, &mut rng);
     }
     let env = landing_env(c, c.seed)?;
-    Ok(TrainState::new(Agent::Td3(Box::new(td3)), env, &c.train, c.seed, rng)
-        .map_err(|e| UsageError::new(e.to_string()))?)
+    TrainState::new(Agent::Td3(Box::new(td3)), env, &c.train, c.seed, rng).map_err(|e| RunError::usage(e.to_string()))
 }
 
 /// Step 3's start: the whole learner of step 2 on the "real" model, an empty buffer.
@@ -503,7 +498,7 @@ fn transfer_state(polish_dir: &Path, c: &RunConfig) -> Result<TrainState<Landing
     }
     let rng = run::loop_rng(c.seed ^ 0x2545_f491_4f6c_dd1d);
     let env = landing_env(c, c.seed)?;
-    Ok(TrainState::new(sim.agent, env, &c.train, c.seed, rng).map_err(|e| UsageError::new(e.to_string()))?)
+    TrainState::new(sim.agent, env, &c.train, c.seed, rng).map_err(|e| RunError::usage(e.to_string()))
 }
 
 /// TD3 from a random actor.
@@ -511,8 +506,7 @@ fn scratch_state(c: &RunConfig) -> Result<TrainState<Landing>> {
     let mut rng = run::loop_rng(c.seed);
     let td3 = Td3::new(c.td3.clone().unwrap_or_default(), 9, 3, &mut rng);
     let env = landing_env(c, c.seed)?;
-    Ok(TrainState::new(Agent::Td3(Box::new(td3)), env, &c.train, c.seed, rng)
-        .map_err(|e| UsageError::new(e.to_string()))?)
+    TrainState::new(Agent::Td3(Box::new(td3)), env, &c.train, c.seed, rng).map_err(|e| RunError::usage(e.to_string()))
 }
 
 /// Landing counts of a batch of trials (Fig. 4.27's classes).
@@ -548,9 +542,9 @@ impl LandingEval {
 }
 
 /// Parses `--platform`.
-pub fn parse_platform(name: &str) -> Result<MotionChoice, UsageError> {
+pub fn parse_platform(name: &str) -> Result<MotionChoice, RunError> {
     MotionChoice::by_name(name).map_err(|_| {
-        UsageError::new(format!(
+        RunError::usage(format!(
             "invalid value '{name}' for '--platform' (accepted: {})",
             MotionChoice::NAMES.join(", ")
         ))
@@ -558,9 +552,9 @@ pub fn parse_platform(name: &str) -> Result<MotionChoice, UsageError> {
 }
 
 /// Parses `--model`.
-pub fn parse_model(name: &str) -> Result<ModelKind, UsageError> {
+pub fn parse_model(name: &str) -> Result<ModelKind, RunError> {
     ModelKind::by_name(name).map_err(|_| {
-        UsageError::new(format!("invalid value '{name}' for '--model' (accepted: {})", ModelKind::NAMES.join(", ")))
+        RunError::usage(format!("invalid value '{name}' for '--model' (accepted: {})", ModelKind::NAMES.join(", ")))
     })
 }
 
@@ -579,13 +573,14 @@ pub fn fly_trials(
     rec: &mut Recorder,
 ) -> Result<LandingEval> {
     let cfg = LandingConfig { motion, model, ..cfg.clone() };
-    let mut env = Landing::new(cfg, seed).map_err(|e| UsageError::new(format!("[landing] {e}")))?;
+    let mut env = Landing::new(cfg, seed).map_err(|e| RunError::usage(format!("[landing] {e}")))?;
     let names = env.episode_metric_names();
     let (mut obs, mut action) = ([0.0f32; 9], [0.0f32; 3]);
     let mut counts = [0u32; 3];
     let (mut err, mut sink, mut landed, mut ret) = (0.0, 0.0, 0u32, 0.0);
     let mut step = 0u64;
-    let mut bar = crate::progress::Bar::new(u64::from(trials), "trials", rec.wants(0));
+    let progress = crate::progress::silent();
+    let mut bar = crate::progress::Items::new(&progress, u64::from(trials), "trials");
     for i in 0..trials {
         env.reset(Some(seed + u64::from(i)), &ResetOptions::default(), &mut obs)?;
         rec.begin(&env, u64::from(i), step)?;
@@ -611,7 +606,7 @@ pub fn fly_trials(
         values.extend(names.iter().zip(&info.metrics).map(|(n, v)| (n.to_string(), *v)));
         rec.end(u64::from(i), step, &values)?;
         let m = info.metrics;
-        bar.inc(format!("{:?}", LandingClass::from_code(m[0])));
+        bar.inc(&format!("{:?}", LandingClass::from_code(m[0])));
         let class = LandingClass::from_code(m[0]);
         counts[class.code() as usize] += 1;
         if class != LandingClass::Failure {
@@ -643,14 +638,13 @@ pub fn fly_trials(
 pub fn eval_dir(dir: &Path, motion: MotionChoice, model: ModelKind, trials: u32, seed: u64) -> Result<LandingEval> {
     let c = config::load_resolved(&dir.join("config.toml"))?;
     if c.task != "landing" {
-        return Err(UsageError::new(format!(
+        return Err(RunError::usage(format!(
             "--platform, --model and --trials apply only to landing runs; {} is a {} run",
             dir.display(),
             c.task
-        ))
-        .into());
+        )));
     }
-    let mut policy = Policy::load(dir).map_err(|e| UsageError::new(e.to_string()))?;
+    let mut policy = Policy::load(dir).map_err(|e| RunError::usage(e.to_string()))?;
     let cfg = c.landing.clone().unwrap_or_default();
     fly_trials(
         &dir.display().to_string(),
@@ -679,7 +673,7 @@ pub fn eval_dir_logged(
         return eval_dir(dir, motion, model, trials, seed);
     }
     std::fs::create_dir_all(out)
-        .map_err(|e| UsageError::new(format!("cannot create the evaluation directory '{}': {e}", out.display())))?;
+        .map_err(|e| RunError::usage(format!("cannot create the evaluation directory '{}': {e}", out.display())))?;
     let meta = crate::sinks::RunMeta {
         task: c.task.clone(),
         algo: c.algo.clone(),
@@ -688,7 +682,7 @@ pub fn eval_dir_logged(
         kind: "eval".into(),
     };
     let mut rec = Recorder::open(out, "log", &c.log, &meta, 1, c.log.plots)?;
-    let mut policy = Policy::load(dir).map_err(|e| UsageError::new(e.to_string()))?;
+    let mut policy = Policy::load(dir).map_err(|e| RunError::usage(e.to_string()))?;
     let cfg = c.landing.clone().unwrap_or_default();
     let e = fly_trials(
         &dir.display().to_string(),
@@ -743,10 +737,9 @@ pub fn eval_cli(
     let trials = match trials {
         Some(n) if (1..=1_000_000).contains(&n) => n as u32,
         Some(n) => {
-            return Err(UsageError::new(format!(
+            return Err(RunError::usage(format!(
                 "invalid value '{n}' for '--trials' (accepted: an integer in 1..=1000000)"
-            ))
-            .into());
+            )));
         }
         None => 100,
     };
@@ -798,6 +791,8 @@ pub struct ReproduceOptions {
     pub jobs: usize,
     /// `--set` overrides of both trainings.
     pub sets: Vec<String>,
+    /// Progress and stopping.
+    pub control: run::Control,
 }
 
 /// The whole comparison.
@@ -823,7 +818,7 @@ pub const THESIS_FINDINGS: [&str; 4] = [
     "Fig. 4.29 (real flights, 10 trials): trained in simulation it performs poorly in real flights; after transfer learning the overall performance improved greatly",
 ];
 
-fn train_or_reuse(dir: &Path, stages: &str, sets: &[String], seed: u64) -> Result<f64> {
+fn train_or_reuse(dir: &Path, stages: &str, sets: &[String], seed: u64, control: &run::Control) -> Result<f64> {
     let mut all = vec![format!("tilt.stages=\"{stages}\"")];
     all.extend(sets.iter().cloned());
     let o = Overrides { seed: Some(seed), sets: all, ..Overrides::default() };
@@ -835,14 +830,17 @@ fn train_or_reuse(dir: &Path, stages: &str, sets: &[String], seed: u64) -> Resul
     }
     let t0 = Instant::now();
     if same {
-        resume(dir, false)?;
+        resume(dir, &control.quiet())?;
     } else {
         run::prepare_dir(dir, true)?;
         std::fs::remove_dir(dir.join("checkpoints")).ok();
-        std::fs::write(dir.join("config.toml"), &text)?;
-        let s = train_stages(dir, &config, false)?;
+        crate::error::write(&dir.join("config.toml"), &text)?;
+        let s = train_stages(dir, &config, &control.quiet())?;
         if !s.complete {
-            anyhow::bail!("{}: interrupted; run the reproduction again to continue", dir.display());
+            return Err(RunError::failed(format!(
+                "{}: interrupted; run the reproduction again to continue",
+                dir.display()
+            )));
         }
     }
     Ok(t0.elapsed().as_secs_f64())
@@ -853,7 +851,7 @@ fn train_or_reuse(dir: &Path, stages: &str, sets: &[String], seed: u64) -> Resul
 /// and platform motion.
 pub fn reproduce(o: &ReproduceOptions) -> Result<Report> {
     if o.trials == 0 {
-        return Err(UsageError::new("invalid value '0' for '--trials' (accepted: an integer >= 1)").into());
+        return Err(RunError::usage("invalid value '0' for '--trials' (accepted: an integer >= 1)"));
     }
     std::fs::create_dir_all(&o.out).with_context(|| format!("cannot create {}", o.out.display()))?;
     let runs = [("tilt", "bc+td3+transfer"), ("td3-scratch", "none")];
@@ -862,8 +860,8 @@ pub fn reproduce(o: &ReproduceOptions) -> Result<Report> {
         o.jobs,
         |_, (name, stages)| {
             let t0 = Instant::now();
-            let r = train_or_reuse(&o.out.join(name), stages, &o.sets, o.seed);
-            eprintln!("landing: {name} trained in {:.1} s", t0.elapsed().as_secs_f64());
+            let r = train_or_reuse(&o.out.join(name), stages, &o.sets, o.seed, &o.control);
+            o.control.progress.note(&format!("landing: {name} trained in {:.1} s", t0.elapsed().as_secs_f64()));
             r
         },
         |_, _| {},

@@ -13,11 +13,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::Result;
+use crate::error::Result;
 use serde::Serialize;
 
 use crate::config::{self, Overrides};
-use crate::error::UsageError;
+use crate::error::RunError;
 use crate::plot::{self, Panel, Series};
 use crate::run::{self, EvalOptions, TrainOptions};
 
@@ -46,8 +46,8 @@ pub struct Options {
     pub jobs: usize,
     /// Evaluation episodes per policy and path.
     pub eval_episodes: u32,
-    /// Print a line as each run finishes.
-    pub progress: bool,
+    /// Progress (a counter per run and one of the runs) and stopping.
+    pub control: run::Control,
 }
 
 /// One training run's figures.
@@ -102,20 +102,20 @@ pub(crate) fn first_reaching(success: &[f64], window: usize) -> Option<u64> {
 /// Trains (or reuses) every run, evaluates the policies and writes the report files.
 pub fn reproduce_fig_4_4(opts: &Options) -> Result<Report> {
     if opts.seeds.is_empty() {
-        return Err(UsageError::new("--seeds: give at least one seed, e.g. --seeds 0..5").into());
+        return Err(RunError::usage("--seeds: give at least one seed, e.g. --seeds 0..5"));
     }
     if opts.episodes == 0 {
-        return Err(UsageError::new("invalid value '0' for '--episodes' (accepted: an integer >= 1)").into());
+        return Err(RunError::usage("invalid value '0' for '--episodes' (accepted: an integer >= 1)"));
     }
     std::fs::create_dir_all(opts.out.join("runs"))
-        .map_err(|e| UsageError::new(format!("cannot create '{}': {e}", opts.out.display())))?;
+        .map_err(|e| RunError::usage(format!("cannot create '{}': {e}", opts.out.display())))?;
     let jobs: Vec<(&str, u64)> = ALGOS.iter().flat_map(|a| opts.seeds.iter().map(move |s| (*a, *s))).collect();
     let t0 = Instant::now();
-    let bars = crate::progress::RunBars::new(jobs.len(), opts.progress);
+    let bars = crate::progress::Runs::new(&opts.control.progress, jobs.len());
     let results = crate::parallel::run(
         &jobs,
         opts.jobs,
-        |i, &(algo, seed)| -> Result<(PathBuf, f64, u64)> {
+        |_, &(algo, seed)| -> Result<(PathBuf, f64, u64)> {
             let overrides = Overrides {
                 algo: Some(algo.into()),
                 seed: Some(seed),
@@ -127,12 +127,9 @@ pub fn reproduce_fig_4_4(opts: &Options) -> Result<Report> {
             if run::is_complete_with(&dir, &text) {
                 return Ok((dir, 0.0, 0));
             }
-            let bar = bars.run_bar(i, &format!("{algo} seed {seed}"));
-            let s = run::train_new(
-                "path-following",
-                &overrides,
-                &TrainOptions { out: Some(dir), force: true, progress: false, bar },
-            )?;
+            let control = opts.control.labelled(format!("{algo} seed {seed}"));
+            let s =
+                run::train_new("path-following", &overrides, &TrainOptions { out: Some(dir), force: true, control })?;
             Ok((s.run_dir, s.wall_s, s.steps))
         },
         |i, r| {
@@ -147,7 +144,7 @@ pub fn reproduce_fig_4_4(opts: &Options) -> Result<Report> {
                 Ok(_) => format!("{algo} seed {seed}: complete run reused"),
                 Err(e) => format!("{algo} seed {seed}: failed: {e:#}"),
             };
-            bars.done(i, &line);
+            bars.done(&line);
         },
     );
     bars.finish();

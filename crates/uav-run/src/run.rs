@@ -18,13 +18,11 @@
 //! ```
 
 use std::fs::{File, OpenOptions};
-use std::io::{BufWriter, IsTerminal, Write};
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -40,8 +38,10 @@ use uav_rl::trainer::{self, EpisodeRecord, EvalRecord, TrainObserver, TrainState
 use uav_rl::{ResetOptions, Space};
 
 use crate::config::{self, Overrides, RunConfig};
-use crate::error::UsageError;
+use crate::error::RunError;
+use crate::progress::{Counter, CounterSpec, Progress};
 use crate::sinks::{Recorder, RunMeta};
+use crate::stop::StopToken;
 
 /// How many checkpoints a run keeps (the newest ones).
 const KEEP_CHECKPOINTS: usize = 2;
@@ -58,9 +58,7 @@ fn make_agent(c: &RunConfig, env: &impl Env, rng: &mut ChaCha8Rng) -> Result<Age
         "sac" => Agent::Sac(Box::new(Sac::new(c.sac.clone().expect("validated"), obs_dim, act_dim, rng))),
         "dqn" => {
             let Space::Discrete { n } = env.action_space() else {
-                return Err(
-                    UsageError::new(format!("algo dqn needs a discrete action space; {} has none", c.task)).into()
-                );
+                return Err(RunError::usage(format!("algo dqn needs a discrete action space; {} has none", c.task)));
             };
             Agent::Dqn(Box::new(Dqn::new(c.dqn.clone().expect("validated"), obs_dim, n, rng)))
         }
@@ -73,17 +71,17 @@ fn make_agent(c: &RunConfig, env: &impl Env, rng: &mut ChaCha8Rng) -> Result<Age
 fn path_following_env(c: &RunConfig, seed: u64, scenario: Option<&str>) -> Result<PathFollowing> {
     let mut cfg = c.path_following.clone().unwrap_or_default();
     if let Some(name) = scenario {
-        cfg.scenario = Scenario::by_name(name).map_err(|e| UsageError::new(format!("--scenario: {e}")))?;
+        cfg.scenario = Scenario::by_name(name).map_err(|e| RunError::usage(format!("--scenario: {e}")))?;
     }
-    Ok(PathFollowing::new(cfg, seed).map_err(|e| UsageError::new(format!("[path_following] {e}")))?)
+    PathFollowing::new(cfg, seed).map_err(|e| RunError::usage(format!("[path_following] {e}")))
 }
 
 fn formation_env(c: &RunConfig, seed: u64, scenario: Option<&str>) -> Result<FormationEnv> {
     let mut cfg = c.formation.clone().unwrap_or_default();
     if let Some(name) = scenario {
-        cfg.scenario = FormationScenario::by_name(name).map_err(|e| UsageError::new(format!("--scenario: {e}")))?;
+        cfg.scenario = FormationScenario::by_name(name).map_err(|e| RunError::usage(format!("--scenario: {e}")))?;
     }
-    Ok(FormationEnv::new(cfg, seed).map_err(|e| UsageError::new(format!("[formation] {e}")))?)
+    FormationEnv::new(cfg, seed).map_err(|e| RunError::usage(format!("[formation] {e}")))
 }
 
 /// Calls `$body` with `$env` bound to the run's environment, whatever its type.
@@ -108,7 +106,7 @@ macro_rules! with_env {
             }
             _ => {
                 if let Some(s) = $scenario {
-                    return Err(UsageError::new(format!(
+                    return Err(RunError::usage(format!(
                         "--scenario '{s}' does not apply to task {} (it has one scenario)",
                         $config.task
                     ))
@@ -142,6 +140,36 @@ fn utc_stamp() -> String {
     format!("{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z", rem / 3600, (rem / 60) % 60, rem % 60)
 }
 
+/// How the caller follows and stops long work: where progress goes, the label that names
+/// this piece of work among others (a run of a grid), and the token that stops it.
+#[derive(Debug, Clone)]
+pub struct Control {
+    /// Where progress goes.
+    pub progress: Progress,
+    /// Names this work among others in the progress display; empty when it is alone.
+    pub label: String,
+    /// Raised, it stops the work at the next step with a checkpoint.
+    pub stop: StopToken,
+}
+
+impl Default for Control {
+    fn default() -> Self {
+        Self { progress: crate::progress::silent(), label: String::new(), stop: StopToken::new() }
+    }
+}
+
+impl Control {
+    /// The same progress and stop token, another label.
+    pub fn labelled(&self, label: impl Into<String>) -> Self {
+        Self { label: label.into(), ..self.clone() }
+    }
+
+    /// The same stop token, no progress display.
+    pub fn quiet(&self) -> Self {
+        Self { progress: crate::progress::silent(), label: String::new(), stop: self.stop.clone() }
+    }
+}
+
 /// Options of `uav train`.
 #[derive(Debug, Clone, Default)]
 pub struct TrainOptions {
@@ -149,11 +177,8 @@ pub struct TrainOptions {
     pub out: Option<PathBuf>,
     /// Overwrite an existing run directory.
     pub force: bool,
-    /// Show a progress bar (on a terminal) or plain progress lines.
-    pub progress: bool,
-    /// A bar owned by the caller (one line of a display of several runs) that this run
-    /// drives instead of drawing its own; see `progress::RunBars`.
-    pub bar: Option<indicatif::ProgressBar>,
+    /// Progress and stopping.
+    pub control: Control,
 }
 
 /// What a finished (or interrupted) training reports.
@@ -182,21 +207,21 @@ pub fn train_new(task: &str, overrides: &Overrides, opts: &TrainOptions) -> Resu
         let mut rng = loop_rng(config.seed);
         let agent = make_agent(&config, &env, &mut rng)?;
         let state = TrainState::new(agent, env, &config.train, config.seed, rng)
-            .map_err(|e| UsageError::new(format!("{}: {e}", dir.join("config.toml").display())))?;
-        run_loop_with_bar(&dir, &config, state, opts.progress, false, opts.bar.clone())
+            .map_err(|e| RunError::usage(format!("{}: {e}", dir.join("config.toml").display())))?;
+        run_loop(&dir, &config, state, &opts.control, false)
     })
 }
 
 /// Continues the run in `dir` from its newest checkpoint.
-pub fn resume(dir: &Path, progress: bool) -> Result<TrainSummary> {
+pub fn resume(dir: &Path, control: &Control) -> Result<TrainSummary> {
     let ckpt = latest_checkpoint(dir)?;
     let config = config::load_resolved(&dir.join("config.toml"))?;
     match config.task.as_str() {
-        "path-following" => resume_with::<PathFollowing>(dir, &ckpt, &config, progress),
-        "formation" => resume_with::<FormationEnv>(dir, &ckpt, &config, progress),
-        "ftc-lon" | "ftc-lat" => resume_with::<uav_rl::tasks::FtcEnv>(dir, &ckpt, &config, progress),
-        "landing" => resume_with::<uav_rl::tasks::Landing>(dir, &ckpt, &config, progress),
-        _ => resume_with::<Pendulum>(dir, &ckpt, &config, progress),
+        "path-following" => resume_with::<PathFollowing>(dir, &ckpt, &config, control),
+        "formation" => resume_with::<FormationEnv>(dir, &ckpt, &config, control),
+        "ftc-lon" | "ftc-lat" => resume_with::<uav_rl::tasks::FtcEnv>(dir, &ckpt, &config, control),
+        "landing" => resume_with::<uav_rl::tasks::Landing>(dir, &ckpt, &config, control),
+        _ => resume_with::<Pendulum>(dir, &ckpt, &config, control),
     }
 }
 
@@ -204,12 +229,12 @@ fn resume_with<E: Env + Clone + Serialize + serde::de::DeserializeOwned>(
     dir: &Path,
     ckpt: &Path,
     config: &RunConfig,
-    progress: bool,
+    control: &Control,
 ) -> Result<TrainSummary> {
-    let state: TrainState<E> = checkpoint::load(ckpt).map_err(|e| UsageError::new(e.to_string()))?;
+    let state: TrainState<E> = checkpoint::load(ckpt).map_err(|e| RunError::usage(e.to_string()))?;
     truncate_csv(&dir.join("metrics.csv"), state.episode as usize)?;
     truncate_csv(&dir.join("evaluations.csv"), state.evaluations as usize)?;
-    run_loop(dir, config, state, progress, true)
+    run_loop(dir, config, state, control, true)
 }
 
 /// Whether `dir` holds a complete run whose `config.toml` is exactly `config_text` (so a
@@ -234,7 +259,12 @@ pub fn read_csv_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
     let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
     let cols = names
         .iter()
-        .map(|n| header.iter().position(|h| h == n).ok_or_else(|| anyhow::anyhow!("{}: no column {n}", path.display())))
+        .map(|n| {
+            header
+                .iter()
+                .position(|h| h == n)
+                .ok_or_else(|| RunError::failed(format!("{}: no column {n}", path.display())))
+        })
         .collect::<Result<Vec<_>>>()?;
     let mut out = vec![Vec::new(); names.len()];
     for l in lines {
@@ -248,17 +278,15 @@ pub fn read_csv_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
 
 fn latest_checkpoint(dir: &Path) -> Result<PathBuf> {
     if !dir.join("config.toml").is_file() {
-        return Err(UsageError::new(format!("'{}' is not a run directory (no config.toml)", dir.display())).into());
+        return Err(RunError::usage(format!("'{}' is not a run directory (no config.toml)", dir.display())));
     }
     let marker = dir.join("checkpoints").join("latest");
     let name = std::fs::read_to_string(&marker).map_err(|_| {
-        UsageError::new(format!("{}: no checkpoint to resume from (missing {})", dir.display(), marker.display()))
+        RunError::usage(format!("{}: no checkpoint to resume from (missing {})", dir.display(), marker.display()))
     })?;
     let path = dir.join("checkpoints").join(name.trim());
     if !path.is_file() {
-        return Err(
-            UsageError::new(format!("{}: the latest checkpoint {} is missing", dir.display(), path.display())).into()
-        );
+        return Err(RunError::usage(format!("{}: the latest checkpoint {} is missing", dir.display(), path.display())));
     }
     Ok(path)
 }
@@ -267,23 +295,22 @@ pub(crate) fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
     if dir.exists() {
         let non_empty = std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(true);
         if non_empty && !force {
-            return Err(UsageError::new(format!(
+            return Err(RunError::usage(format!(
                 "run directory '{}' already exists and is not empty (use --force to overwrite it, or --resume {} to continue it)",
                 dir.display(),
                 dir.display()
-            ))
-            .into());
+            )));
         }
         if non_empty {
             std::fs::remove_dir_all(dir).with_context(|| format!("cannot clear {}", dir.display()))?;
         }
     }
     std::fs::create_dir_all(dir.join("checkpoints"))
-        .map_err(|e| UsageError::new(format!("cannot create run directory '{}': {e}", dir.display())))?;
+        .map_err(|e| RunError::usage(format!("cannot create run directory '{}': {e}", dir.display())))?;
     // Find out now, not after an hour of training, whether the directory is writable.
     let probe = dir.join(".write-test");
     std::fs::write(&probe, b"ok")
-        .map_err(|e| UsageError::new(format!("run directory '{}' is not writable: {e}", dir.display())))?;
+        .map_err(|e| RunError::usage(format!("run directory '{}' is not writable: {e}", dir.display())))?;
     std::fs::remove_file(&probe).ok();
     Ok(())
 }
@@ -343,8 +370,8 @@ struct RunObserver<'a> {
     recorder: Recorder,
     metrics: BufWriter<File>,
     evals: BufWriter<File>,
-    stop: Arc<AtomicBool>,
-    progress: Progress,
+    stop: StopToken,
+    progress: TrainProgress,
     last_eval: Option<f64>,
     metric_names: Vec<&'static str>,
 }
@@ -375,7 +402,7 @@ fn episode_values(r: &EpisodeRecord, metric_names: &[&'static str]) -> Vec<(Stri
     v
 }
 
-fn sink_error(dir: &Path, e: anyhow::Error) -> uav_rl::RlError {
+fn sink_error(dir: &Path, e: RunError) -> uav_rl::RlError {
     uav_rl::RlError::Io { path: dir.display().to_string(), message: format!("{e:#}") }
 }
 
@@ -454,7 +481,7 @@ impl<E: Env + Clone + Serialize> TrainObserver<E> for RunObserver<'_> {
 
     fn should_stop(&mut self, state: &TrainState<E>) -> bool {
         self.progress.step(state.step);
-        self.stop.load(Ordering::Relaxed)
+        self.stop.is_stopped()
     }
 }
 
@@ -462,45 +489,12 @@ fn io(dir: &Path, e: std::io::Error) -> uav_rl::RlError {
     uav_rl::RlError::Io { path: dir.display().to_string(), message: e.to_string() }
 }
 
-/// Whether Ctrl-C has asked every run of this process to stop (it installs the handler on
-/// first use, so a caller that starts runs in a loop can stop starting new ones).
-pub fn stop_requested() -> bool {
-    stop_flag().load(Ordering::Relaxed)
-}
-
-fn stop_flag() -> Arc<AtomicBool> {
-    static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
-    FLAG.get_or_init(|| {
-        let flag = Arc::new(AtomicBool::new(false));
-        let f = flag.clone();
-        // A second Ctrl-C while the checkpoint is written still stops the process.
-        let _ = ctrlc::set_handler(move || {
-            if f.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-        });
-        flag
-    })
-    .clone()
-}
-
 pub(crate) fn run_loop<E: Env + Clone + Serialize>(
     dir: &Path,
     config: &RunConfig,
-    state: TrainState<E>,
-    progress: bool,
-    resuming: bool,
-) -> Result<TrainSummary> {
-    run_loop_with_bar(dir, config, state, progress, resuming, None)
-}
-
-fn run_loop_with_bar<E: Env + Clone + Serialize>(
-    dir: &Path,
-    config: &RunConfig,
     mut state: TrainState<E>,
-    progress: bool,
+    control: &Control,
     resuming: bool,
-    bar: Option<indicatif::ProgressBar>,
 ) -> Result<TrainSummary> {
     let t0 = Instant::now();
     // The log files are opened before the first step, so that an unwritable directory or
@@ -524,8 +518,8 @@ fn run_loop_with_bar<E: Env + Clone + Serialize>(
             resuming,
         )?,
         evals: open_csv(&dir.join("evaluations.csv"), "step,mean_return,std_return,returns", resuming)?,
-        stop: stop_flag(),
-        progress: Progress::new(progress, state.step, state.episode, &config.train, bar),
+        stop: control.stop.clone(),
+        progress: TrainProgress::new(control, state.step, state.episode, &config.train),
         last_eval: None,
     };
     let result = trainer::train(&mut state, &config.train, &mut observer);
@@ -535,8 +529,8 @@ fn run_loop_with_bar<E: Env + Clone + Serialize>(
     let complete = result?;
     closed?;
     observer.progress.finish();
-    observer.metrics.flush()?;
-    observer.evals.flush()?;
+    observer.metrics.flush().map_err(|e| RunError::io(&dir.join("metrics.csv"), e))?;
+    observer.evals.flush().map_err(|e| RunError::io(&dir.join("evaluations.csv"), e))?;
     let final_mean_return = observer.last_eval;
     drop(observer);
     if config.log.plots {
@@ -552,57 +546,34 @@ fn run_loop_with_bar<E: Env + Clone + Serialize>(
     })
 }
 
-/// Progress on a terminal: a bar with steps/s, episode, recent return (and success rate,
-/// for tasks that define success) and ETA, counting episodes when the budget is in
-/// episodes and steps otherwise. Elsewhere: one plain line per tenth of the budget and per
-/// evaluation, no control characters.
-struct Progress {
-    bar: Option<indicatif::ProgressBar>,
-    plain: bool,
+/// A training's progress: steps (or episodes, when the budget is in episodes) with
+/// steps/s, the episode, the recent return (and success rate, for tasks that define
+/// success); evaluations as notes.
+struct TrainProgress {
+    counter: Box<dyn Counter>,
     /// The budget counts episodes (`max_episodes`), not steps.
     by_episode: bool,
-    total: u64,
     start_step: u64,
     t0: Instant,
-    next_line: u64,
     step: u64,
     episodes: u64,
     recent: std::collections::VecDeque<(f64, Option<bool>)>,
 }
 
-impl Progress {
-    fn new(
-        enabled: bool,
-        step: u64,
-        episode: u64,
-        train: &uav_rl::trainer::TrainConfig,
-        external: Option<indicatif::ProgressBar>,
-    ) -> Self {
+impl TrainProgress {
+    fn new(control: &Control, step: u64, episode: u64, train: &uav_rl::trainer::TrainConfig) -> Self {
         let by_episode = train.max_episodes > 0;
-        let total = if by_episode { train.max_episodes } else { train.total_steps };
-        let tty = std::io::stderr().is_terminal();
-        let unit = if by_episode { "episodes" } else { "steps" };
-        let bar = match external {
-            Some(bar) => Some((bar, "{prefix:24} {bar:24} {pos}/{len} ")),
-            None => (enabled && tty).then(|| (indicatif::ProgressBar::new(total), "{bar:30} {pos}/{len} ")),
-        }
-        .map(|(bar, head)| {
-            let template = format!("{head}{unit}  {{msg}}  ETA {{eta}}");
-            bar.set_style(indicatif::ProgressStyle::with_template(&template).expect("valid template"));
-            bar.set_length(total);
-            bar.set_position(if by_episode { episode } else { step });
-            bar
+        let counter = control.progress.counter(CounterSpec {
+            label: control.label.clone(),
+            total: if by_episode { train.max_episodes } else { train.total_steps },
+            unit: if by_episode { "episodes" } else { "steps" },
+            position: if by_episode { episode } else { step },
         });
-        let plain = enabled && !tty && bar.is_none();
-        let position = if by_episode { episode } else { step };
         Self {
-            bar,
-            plain,
+            counter,
             by_episode,
-            total,
             start_step: step,
             t0: Instant::now(),
-            next_line: position + total.div_ceil(10),
             step,
             episodes: episode,
             recent: Default::default(),
@@ -627,37 +598,15 @@ impl Progress {
     }
 
     fn message(&self) -> String {
-        format!("{:.0} steps/s  episode {}  {}", self.rate(), self.episodes, self.recent())
-    }
-
-    fn line(&mut self, position: u64) {
-        if self.plain && position >= self.next_line {
-            eprintln!(
-                "{} {position}/{} ({:.0}%), step {}, {}",
-                if self.by_episode { "episode" } else { "step" },
-                self.total,
-                100.0 * position as f64 / self.total.max(1) as f64,
-                self.step,
-                self.message()
-            );
-            self.next_line += self.total.div_ceil(10).max(1);
-        }
+        format!("{:.0} steps/s, episode {}, {}", self.rate(), self.episodes, self.recent())
     }
 
     fn step(&mut self, step: u64) {
         self.step = step;
-        if self.by_episode {
-            return;
-        }
-        match &self.bar {
-            Some(bar) if step.is_multiple_of(64) => {
-                bar.set_position(step);
-                if step.is_multiple_of(1024) {
-                    bar.set_message(self.message());
-                }
-            }
-            Some(_) => {}
-            None => self.line(step),
+        // A message costs a format; a thousand steps apart is several times a second.
+        if !self.by_episode && step.is_multiple_of(1024) {
+            let message = self.message();
+            self.counter.update(step, &message);
         }
     }
 
@@ -668,31 +617,18 @@ impl Progress {
         if self.recent.len() > 10 {
             self.recent.pop_front();
         }
-        match &self.bar {
-            Some(bar) => {
-                if self.by_episode {
-                    bar.set_position(self.episodes);
-                }
-                bar.set_message(self.message());
-            }
-            None if self.by_episode => self.line(self.episodes),
-            None => {}
+        if self.by_episode {
+            let message = self.message();
+            self.counter.update(self.episodes, &message);
         }
     }
 
     fn eval(&mut self, r: &EvalRecord) {
-        let line = format!("eval at step {}: mean return {:.1} ± {:.1}", r.step, r.mean(), r.std());
-        match &self.bar {
-            Some(bar) => bar.println(line),
-            None if self.plain => eprintln!("{line}"),
-            None => {}
-        }
+        self.counter.note(&format!("eval at step {}: mean return {:.1} ± {:.1}", r.step, r.mean(), r.std()));
     }
 
-    fn finish(&self) {
-        if let Some(bar) = &self.bar {
-            bar.finish_and_clear();
-        }
+    fn finish(&mut self) {
+        self.counter.finish();
     }
 }
 
@@ -733,6 +669,8 @@ pub struct EvalOptions {
     pub out: Option<PathBuf>,
     /// Write nothing but the trace.
     pub no_log: bool,
+    /// Where progress goes (a counter of episodes).
+    pub progress: Option<Progress>,
 }
 
 /// Evaluates the policy of the run in `dir` for `episodes` episodes from seed `seed`, on the
@@ -744,16 +682,16 @@ pub fn eval(dir: &Path, episodes: u32, seed: u64) -> Result<EvalSummary> {
 /// Evaluates the policy of the run in `dir` as `opts` asks.
 pub fn eval_with(dir: &Path, opts: &EvalOptions) -> Result<EvalSummary> {
     if opts.episodes == 0 {
-        return Err(UsageError::new("invalid value '0' for '--episodes' (accepted: an integer >= 1)").into());
+        return Err(RunError::usage("invalid value '0' for '--episodes' (accepted: an integer >= 1)"));
     }
     let config = config::load_resolved(&dir.join("config.toml"))?;
-    let mut policy = Policy::load(dir).map_err(|e| UsageError::new(e.to_string()))?;
+    let mut policy = Policy::load(dir).map_err(|e| RunError::usage(e.to_string()))?;
     let out = opts.out.clone().unwrap_or_else(|| dir.join("eval").join(opts.scenario.as_deref().unwrap_or("default")));
     let mut recorder = if opts.no_log {
         Recorder::none()
     } else {
         std::fs::create_dir_all(&out)
-            .map_err(|e| UsageError::new(format!("cannot create the evaluation directory '{}': {e}", out.display())))?;
+            .map_err(|e| RunError::usage(format!("cannot create the evaluation directory '{}': {e}", out.display())))?;
         Recorder::open(&out, "log", &config.log, &run_meta(&config, "eval"), 1, config.log.plots)?
     };
     let summary =
@@ -783,7 +721,8 @@ fn eval_env(
     let mut successes = Vec::new();
     let mut per_metric: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let mut trace = opts.trace.as_ref().map(|path| (path.clone(), String::new()));
-    let mut bar = crate::progress::Bar::new(u64::from(opts.episodes), "episodes", true);
+    let progress = opts.progress.clone().unwrap_or_else(crate::progress::silent);
+    let mut bar = crate::progress::Items::new(&progress, u64::from(opts.episodes), "episodes");
     let mut global_step = 0u64;
     for i in 0..opts.episodes {
         env.reset(Some(opts.seed + u64::from(i)), &ResetOptions::default(), &mut obs)?;
@@ -817,7 +756,7 @@ fn eval_env(
         }
         values.extend(names.iter().zip(&info.metrics).map(|(n, m)| (n.to_string(), *m)));
         recorder.end(u64::from(i), global_step, &values)?;
-        bar.inc(format!("return {total:.1}"));
+        bar.inc(&format!("return {total:.1}"));
         if let Some(s) = info.success {
             successes.push(s);
         }

@@ -9,7 +9,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::Result;
+use crate::error::Result;
 
 use crate::config::Overrides;
 use crate::run::{self, TrainOptions};
@@ -111,7 +111,7 @@ pub fn logging(
             let summary = run::train_new(
                 case.task,
                 &o,
-                &TrainOptions { out: Some(dir.clone()), force: true, progress: false, bar: None },
+                &TrainOptions { out: Some(dir.clone()), force: true, control: Default::default() },
             )?;
             let wall_s = t0.elapsed().as_secs_f64();
             if variant == "off" {

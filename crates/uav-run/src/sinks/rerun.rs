@@ -22,7 +22,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result, RunError};
 use rerun::blueprint::{
     Blueprint, BlueprintActivation, Horizontal, Spatial3DView, TimePanel, TimeSeriesView, Vertical,
 };
@@ -153,12 +153,12 @@ impl RerunSink {
     }
 
     fn rec(&self) -> Result<&RecordingStream> {
-        self.rec.as_ref().context("the Rerun recording is already closed")
+        self.rec.as_ref().ok_or_else(|| RunError::failed("the Rerun recording is already closed"))
     }
 
     /// Sends the buffered steps as columns and keeps each body's path for its trajectory.
     fn flush_columns(&mut self, episode: u64) -> Result<()> {
-        let rec = self.rec.as_ref().context("the Rerun recording is already closed")?;
+        let rec = self.rec.as_ref().ok_or_else(|| RunError::failed("the Rerun recording is already closed"))?;
         for p in self.poses.values_mut().filter(|p| !p.step.is_empty()) {
             let name = p.path.rsplit('/').next().unwrap_or_default().to_string();
             self.trajectories.entry(name).or_insert_with(|| (Vec::new(), p.color)).0.extend_from_slice(&p.translation);
@@ -300,7 +300,7 @@ impl Sink for RerunSink {
 
     fn finish(&mut self) -> Result<()> {
         if let Some(rec) = self.rec.take() {
-            rec.flush_blocking().map_err(|e| anyhow::anyhow!("cannot finish the Rerun recording: {e}"))?;
+            rec.flush_blocking().map_err(|e| RunError::failed(format!("cannot finish the Rerun recording: {e}")))?;
         }
         Ok(())
     }

@@ -10,11 +10,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::Result;
+use crate::error::Result;
 use serde::Serialize;
 
 use crate::config::{self, Overrides};
-use crate::error::UsageError;
+use crate::error::RunError;
 use crate::plot::{self, Panel, Series};
 use crate::run::{self, EvalOptions, TrainOptions};
 
@@ -51,8 +51,8 @@ pub struct Options {
     pub out: PathBuf,
     /// Runs trained at once.
     pub jobs: usize,
-    /// Print a line as each run finishes.
-    pub progress: bool,
+    /// Progress (a counter per run and one of the runs) and stopping.
+    pub control: run::Control,
     /// `--set` overrides applied to every run.
     pub sets: Vec<String>,
 }
@@ -109,7 +109,7 @@ pub struct Report {
 }
 
 /// Parses `algo:buffer` pairs, accepting only [`VARIANTS`].
-pub fn parse_variants(text: &str) -> Result<Vec<(String, String)>, UsageError> {
+pub fn parse_variants(text: &str) -> Result<Vec<(String, String)>, RunError> {
     text.split(',')
         .map(|v| {
             let v = v.trim();
@@ -118,7 +118,7 @@ pub fn parse_variants(text: &str) -> Result<Vec<(String, String)>, UsageError> {
                 .find(|(a, b)| format!("{a}:{b}") == v)
                 .map(|(a, b)| (a.to_string(), b.to_string()))
                 .ok_or_else(|| {
-                    UsageError::new(format!(
+                    RunError::usage(format!(
                         "invalid variant '{v}' for '--variants' (accepted: {})",
                         VARIANTS.iter().map(|(a, b)| format!("{a}:{b}")).collect::<Vec<_>>().join(", ")
                     ))
@@ -173,22 +173,19 @@ fn scenario(dir: &Path, name: &str) -> Result<ScenarioFigures> {
 /// Trains (or reuses) every run, flies both scenarios and writes the report files.
 pub fn reproduce_table_4_1(opts: &Options) -> Result<Report> {
     if opts.seeds.is_empty() {
-        return Err(UsageError::new("--seeds: give at least one seed, e.g. --seeds 0..3").into());
+        return Err(RunError::usage("--seeds: give at least one seed, e.g. --seeds 0..3"));
     }
     if opts.episodes_per_case < 200 {
-        return Err(UsageError::new(format!(
+        return Err(RunError::usage(format!(
             "invalid value '{}' for '--episodes' (accepted: an integer >= 200, the table's step)",
             opts.episodes_per_case
-        ))
-        .into());
+        )));
     }
     if !(1..=3).contains(&opts.cases) {
-        return Err(
-            UsageError::new(format!("invalid value '{}' for '--cases' (accepted: 1, 2 or 3)", opts.cases)).into()
-        );
+        return Err(RunError::usage(format!("invalid value '{}' for '--cases' (accepted: 1, 2 or 3)", opts.cases)));
     }
     std::fs::create_dir_all(opts.out.join("runs"))
-        .map_err(|e| UsageError::new(format!("cannot create '{}': {e}", opts.out.display())))?;
+        .map_err(|e| RunError::usage(format!("cannot create '{}': {e}", opts.out.display())))?;
     let jobs: Vec<(&str, &str, u64)> =
         opts.variants.iter().flat_map(|(a, b)| opts.seeds.iter().map(move |s| (a.as_str(), b.as_str(), *s))).collect();
     let overrides = |algo: &str, buffer: &str, seed: u64| -> Result<Overrides> {
@@ -208,19 +205,18 @@ pub fn reproduce_table_4_1(opts: &Options) -> Result<Report> {
         config::resolve("formation", &overrides(a, b, s)?)?;
     }
     let t0 = Instant::now();
-    let bars = crate::progress::RunBars::new(jobs.len(), opts.progress);
+    let bars = crate::progress::Runs::new(&opts.control.progress, jobs.len());
     let results = crate::parallel::run(
         &jobs,
         opts.jobs,
-        |i, &(algo, buffer, seed)| -> Result<(PathBuf, f64, u64)> {
+        |_, &(algo, buffer, seed)| -> Result<(PathBuf, f64, u64)> {
             let o = overrides(algo, buffer, seed)?;
             let dir = opts.out.join("runs").join(format!("{algo}-{buffer}__{seed}"));
             if run::is_complete_with(&dir, &config::to_toml(&config::resolve("formation", &o)?)) {
                 return Ok((dir, 0.0, 0));
             }
-            let bar = bars.run_bar(i, &format!("{algo}+{buffer} seed {seed}"));
-            let s =
-                run::train_new("formation", &o, &TrainOptions { out: Some(dir), force: true, progress: false, bar })?;
+            let control = opts.control.labelled(format!("{algo}+{buffer} seed {seed}"));
+            let s = run::train_new("formation", &o, &TrainOptions { out: Some(dir), force: true, control })?;
             Ok((s.run_dir, s.wall_s, s.steps))
         },
         |i, r| {
@@ -235,7 +231,7 @@ pub fn reproduce_table_4_1(opts: &Options) -> Result<Report> {
                 Ok(_) => format!("{algo} + {buffer} seed {seed}: complete run reused"),
                 Err(e) => format!("{algo} + {buffer} seed {seed}: failed: {e:#}"),
             };
-            bars.done(i, &line);
+            bars.done(&line);
         },
     );
     bars.finish();

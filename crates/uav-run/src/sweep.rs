@@ -12,11 +12,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::Result;
+use crate::error::Result;
 use serde::Serialize;
 
 use crate::config::{self, Overrides};
-use crate::error::UsageError;
+use crate::error::RunError;
 use crate::plot::{self, Panel, Series};
 use crate::run::{self, TrainOptions};
 
@@ -39,8 +39,8 @@ pub struct Options {
     pub out: PathBuf,
     /// Runs trained at once.
     pub jobs: usize,
-    /// Print a line as each run finishes.
-    pub progress: bool,
+    /// Progress (a counter per run and one of the runs) and stopping.
+    pub control: run::Control,
 }
 
 /// One run of the sweep.
@@ -64,8 +64,8 @@ pub struct RunRow {
 
 /// Splits `KEY=V1,V2` into the key and its values, keeping commas inside brackets and
 /// quotes (`td3.actor_hidden=[64,64],[32,32]` has two values).
-pub fn parse_axis(axis: &str) -> Result<(String, Vec<String>), UsageError> {
-    let bad = || UsageError::new(format!("--set '{axis}': expected KEY=V1,V2,... e.g. train.batch_size=64,128"));
+pub fn parse_axis(axis: &str) -> Result<(String, Vec<String>), RunError> {
+    let bad = || RunError::usage(format!("--set '{axis}': expected KEY=V1,V2,... e.g. train.batch_size=64,128"));
     let (key, rest) = axis.split_once('=').ok_or_else(bad)?;
     let key = key.trim();
     if key.is_empty() || rest.trim().is_empty() {
@@ -133,7 +133,7 @@ fn recent_success(dir: &Path) -> Option<f64> {
 /// Trains the sweep; returns one row per run, in grid-then-seed order.
 pub fn sweep(opts: &Options) -> Result<(Vec<RunRow>, Vec<PathBuf>)> {
     if opts.seeds.is_empty() {
-        return Err(UsageError::new("--seeds: give at least one seed, e.g. --seeds 0..10").into());
+        return Err(RunError::usage("--seeds: give at least one seed, e.g. --seeds 0..10"));
     }
     let axes = opts.axes.iter().map(|a| parse_axis(a)).collect::<Result<Vec<_>, _>>()?;
     let points = grid(&axes);
@@ -152,9 +152,9 @@ pub fn sweep(opts: &Options) -> Result<(Vec<RunRow>, Vec<PathBuf>)> {
         texts.push(config::to_toml(&config::resolve(&opts.task, &overrides(p, seed))?));
     }
     std::fs::create_dir_all(&opts.out)
-        .map_err(|e| UsageError::new(format!("cannot create '{}': {e}", opts.out.display())))?;
+        .map_err(|e| RunError::usage(format!("cannot create '{}': {e}", opts.out.display())))?;
     let t0 = Instant::now();
-    let bars = crate::progress::RunBars::new(jobs.len(), opts.progress);
+    let bars = crate::progress::Runs::new(&opts.control.progress, jobs.len());
     let label = |p: usize, seed: u64| {
         let point = if points[p].is_empty() { "default".to_string() } else { points[p].join(" ") };
         format!("{point} seed {seed}")
@@ -167,24 +167,17 @@ pub fn sweep(opts: &Options) -> Result<(Vec<RunRow>, Vec<PathBuf>)> {
             if run::is_complete_with(&dir, &texts[i]) {
                 return Ok((dir, "reused".into(), 0.0));
             }
-            if run::stop_requested() {
+            if opts.control.stop.is_stopped() {
                 return Ok((dir, "not started".into(), 0.0));
             }
             let same_config = std::fs::read_to_string(dir.join("config.toml")).is_ok_and(|t| t == texts[i]);
             let s = if same_config && dir.join("checkpoints/latest").is_file() {
-                let s = run::resume(&dir, false)?;
+                let s = run::resume(&dir, &opts.control.labelled(label(p, seed)))?;
                 (s, "resumed")
             } else {
                 let o = overrides(p, seed);
-                let bar = bars.run_bar(i, &label(p, seed));
-                (
-                    run::train_new(
-                        &opts.task,
-                        &o,
-                        &TrainOptions { out: Some(dir), force: true, progress: false, bar },
-                    )?,
-                    "trained",
-                )
+                let control = opts.control.labelled(label(p, seed));
+                (run::train_new(&opts.task, &o, &TrainOptions { out: Some(dir), force: true, control })?, "trained")
             };
             let outcome = if s.0.complete { s.1.to_string() } else { "interrupted".to_string() };
             Ok((s.0.run_dir, outcome, s.0.wall_s))
@@ -200,7 +193,7 @@ pub fn sweep(opts: &Options) -> Result<(Vec<RunRow>, Vec<PathBuf>)> {
                 ),
                 Err(e) => format!("{}: failed: {e:#}", label(p, seed)),
             };
-            bars.done(i, &line);
+            bars.done(&line);
         },
     );
     bars.finish();

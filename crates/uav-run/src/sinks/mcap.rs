@@ -20,7 +20,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result, RunError};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 use serde_json::json;
@@ -124,7 +124,10 @@ impl McapSink {
     fn write(&mut self, channel_id: u16, time_ns: u64, data: &[u8]) -> Result<()> {
         self.sequence += 1;
         let header = MessageHeader { channel_id, sequence: self.sequence, log_time: time_ns, publish_time: time_ns };
-        self.writer.as_mut().context("the MCAP file is already closed")?.write_to_known_channel(&header, data)?;
+        self.writer
+            .as_mut()
+            .ok_or_else(|| RunError::failed("the MCAP file is already closed"))?
+            .write_to_known_channel(&header, data)?;
         Ok(())
     }
 
@@ -181,7 +184,7 @@ impl Sink for McapSink {
             let id = match self.trajectory_channels.get(&name) {
                 Some(&id) => id,
                 None => {
-                    let w = self.writer.as_mut().context("the MCAP file is already closed")?;
+                    let w = self.writer.as_mut().ok_or_else(|| RunError::failed("the MCAP file is already closed"))?;
                     let id =
                         w.add_channel(self.poses_schema, &format!("/trajectory/{name}"), "json", &BTreeMap::new())?;
                     self.trajectory_channels.insert(name.clone(), id);

@@ -7,9 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use anyhow::{Context, Result, bail};
-
-use crate::error::UsageError;
+use crate::error::{Context, Result, RunError};
 
 /// The viewer's minor version that reads our recordings.
 pub const RERUN_MINOR: &str = "0.36";
@@ -26,18 +24,16 @@ pub fn recordings(target: &Path) -> Result<Vec<PathBuf>> {
         if target.extension().is_some_and(|e| e == "rrd") {
             return Ok(vec![target.to_path_buf()]);
         }
-        return Err(UsageError::new(format!(
+        return Err(RunError::usage(format!(
             "'{}' is not a Rerun recording (accepted: an .rrd file or a run directory)",
             target.display()
-        ))
-        .into());
+        )));
     }
     if !target.is_dir() {
-        return Err(UsageError::new(format!(
+        return Err(RunError::usage(format!(
             "'{}' does not exist (accepted: a run directory, an evaluation directory or an .rrd file)",
             target.display()
-        ))
-        .into());
+        )));
     }
     let mut files: Vec<PathBuf> = std::fs::read_dir(target)
         .with_context(|| format!("cannot list {}", target.display()))?
@@ -54,11 +50,10 @@ pub fn recordings(target: &Path) -> Result<Vec<PathBuf>> {
         let evals = target.join("eval");
         let hint =
             if evals.is_dir() { format!("; evaluations are in {}/<name>", evals.display()) } else { String::new() };
-        return Err(UsageError::new(format!(
+        return Err(RunError::usage(format!(
             "'{}' holds no Rerun recording (no .rrd file; was it written with log.rerun = false?){hint}",
             target.display()
-        ))
-        .into());
+        )));
     }
     Ok(files)
 }
@@ -78,15 +73,25 @@ pub fn view(target: &Path, print_only: bool) -> Result<()> {
     }
     let version = match Command::new(&bin).arg("--version").output() {
         Ok(out) => String::from_utf8_lossy(&out.stdout).trim().to_string(),
-        Err(_) => bail!("the Rerun viewer ('{}') is not installed or not on PATH; {}", bin.display(), install_hint()),
+        Err(_) => {
+            return Err(RunError::failed(format!(
+                "the Rerun viewer ('{}') is not installed or not on PATH; {}",
+                bin.display(),
+                install_hint()
+            )));
+        }
     };
     if !version.contains(&format!(" {RERUN_MINOR}.")) {
-        bail!("'{}' is {version}, but these recordings need Rerun {RERUN_MINOR}; {}", bin.display(), install_hint());
+        return Err(RunError::failed(format!(
+            "'{}' is {version}, but these recordings need Rerun {RERUN_MINOR}; {}",
+            bin.display(),
+            install_hint()
+        )));
     }
     eprintln!("opening {} in {version}", shown.join(", "));
     let status = Command::new(&bin).args(&files).status().with_context(|| format!("cannot start {}", bin.display()))?;
     if !status.success() {
-        bail!("the Rerun viewer exited with {status}");
+        return Err(RunError::failed(format!("the Rerun viewer exited with {status}")));
     }
     Ok(())
 }

@@ -20,12 +20,12 @@ pub mod trace;
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use crate::error::Result;
 use serde::{Deserialize, Serialize};
 use uav_rl::Env;
 use uav_rl::telemetry::{Frame, Geometry};
 
-use crate::error::UsageError;
+use crate::error::RunError;
 
 /// Simulated seconds between two logged episodes on the recording clock.
 pub const EPISODE_GAP_S: f64 = 1.0;
@@ -163,12 +163,12 @@ impl Recorder {
         let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
         if cfg.mcap {
             sinks.push(Box::new(mcap::McapSink::create(&mcap_path, meta).map_err(|e| {
-                UsageError::new(format!("cannot write the MCAP log '{}': {e:#}", mcap_path.display()))
+                RunError::usage(format!("cannot write the MCAP log '{}': {e:#}", mcap_path.display()))
             })?));
         }
         if cfg.rerun {
             sinks.push(Box::new(rerun::RerunSink::create(&rrd_path, meta).map_err(|e| {
-                UsageError::new(format!("cannot write the Rerun recording '{}': {e:#}", rrd_path.display()))
+                RunError::usage(format!("cannot write the Rerun recording '{}': {e:#}", rrd_path.display()))
             })?));
         }
         Ok(Self::with_sinks(sinks, every, keep_trace))
