@@ -1,0 +1,24 @@
+//! Finds the end-to-end tests: every `*.rs` file in the workspace's `tests/` folder becomes a
+//! module of the one test target `e2e` (`tests/e2e.rs` of this package includes the list
+//! written here), so a new test file runs without being declared anywhere.
+
+use std::path::PathBuf;
+
+fn main() {
+    let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let dir = manifest.join("../../tests").canonicalize().expect("the workspace has a tests/ folder");
+    println!("cargo:rerun-if-changed={}", dir.display());
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("tests/ can be read")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "rs"))
+        .collect();
+    files.sort();
+    let mut out = String::new();
+    for f in &files {
+        let stem = f.file_stem().and_then(|s| s.to_str()).expect("test file names are UTF-8");
+        out.push_str(&format!("#[path = {:?}]\nmod {stem};\n", f.display().to_string()));
+    }
+    let path = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("e2e_tests.rs");
+    std::fs::write(&path, out).expect("OUT_DIR is writable");
+}
