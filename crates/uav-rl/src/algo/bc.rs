@@ -7,7 +7,7 @@
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
-use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
+use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape, sizes};
 
 /// Behaviour cloning's hyperparameters; the network and learning rate default to the
 /// thesis's (three hidden layers of 32, lr 1e-3).
@@ -54,10 +54,7 @@ pub struct Bc {
 impl Bc {
     /// A fresh actor of `obs_dim` inputs and `act_dim` outputs, initialised from `rng`.
     pub fn new(config: BcConfig, obs_dim: usize, act_dim: usize, rng: &mut impl rand::Rng) -> Self {
-        let mut sizes = vec![obs_dim];
-        sizes.extend_from_slice(&config.hidden);
-        sizes.push(act_dim);
-        let actor = Mlp::new(&sizes, Activation::Relu, Activation::Tanh, rng);
+        let actor = Mlp::new(&sizes(obs_dim, &config.hidden, act_dim), Activation::Relu, Activation::Tanh, rng);
         Self::from_actor(config, actor)
     }
 

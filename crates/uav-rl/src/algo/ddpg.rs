@@ -3,8 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::td3::concat_rows;
-use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
+use crate::nn::{Activation, Adam, AdamConfig, CriticPass, Mlp, Tape, concat_rows, sizes};
 use crate::replay::Batch;
 
 /// DDPG's hyperparameters; defaults are the thesis's (section 4.1: three hidden layers of
@@ -39,16 +38,15 @@ impl Default for DdpgConfig {
     }
 }
 
+/// Scratch buffers reused by every update; they hold no state between updates, so
+/// checkpoints leave them out.
 #[derive(Debug, Clone, Default)]
 struct Scratch {
     tape_a: Tape,
-    tape_q: Tape,
+    q: CriticPass,
     critic_in: Vec<f32>,
     target_q: Vec<f32>,
-    d_q: Vec<f32>,
-    d_in: Vec<f32>,
     d_action: Vec<f32>,
-    grad_q: Vec<f32>,
     grad_a: Vec<f32>,
 }
 
@@ -86,14 +84,9 @@ pub struct DdpgLosses {
 impl Ddpg {
     /// Initialises the networks (targets start as copies) from `rng`.
     pub fn new(config: DdpgConfig, obs_dim: usize, act_dim: usize, rng: &mut impl rand::Rng) -> Self {
-        let mut a_sizes = vec![obs_dim];
-        a_sizes.extend_from_slice(&config.actor_hidden);
-        a_sizes.push(act_dim);
-        let mut c_sizes = vec![obs_dim + act_dim];
-        c_sizes.extend_from_slice(&config.critic_hidden);
-        c_sizes.push(1);
-        let actor = Mlp::new(&a_sizes, Activation::Relu, Activation::Tanh, rng);
-        let critic = Mlp::new(&c_sizes, Activation::Relu, Activation::Identity, rng);
+        let actor = Mlp::new(&sizes(obs_dim, &config.actor_hidden, act_dim), Activation::Relu, Activation::Tanh, rng);
+        let critic_sizes = sizes(obs_dim + act_dim, &config.critic_hidden, 1);
+        let critic = Mlp::new(&critic_sizes, Activation::Relu, Activation::Identity, rng);
         Self {
             actor_opt: Adam::new(AdamConfig { lr: config.actor_lr, ..AdamConfig::default() }, actor.params().len()),
             critic_opt: Adam::new(AdamConfig { lr: config.critic_lr, ..AdamConfig::default() }, critic.params().len()),
@@ -129,42 +122,29 @@ impl Ddpg {
         // Target: y = r + gamma (1 - terminated) Q'(s', mu'(s')).
         self.actor_target.forward(&batch.next_obs, n, &mut s.tape_a);
         concat_rows(&batch.next_obs, od, s.tape_a.output(), ad, n, &mut s.critic_in);
-        self.critic_target.forward(&s.critic_in, n, &mut s.tape_q);
         s.target_q.clear();
-        for (i, &q) in s.tape_q.output().iter().enumerate() {
+        for (i, &q) in s.q.forward(&self.critic_target, &s.critic_in).iter().enumerate() {
             s.target_q.push(batch.rewards[i] + c.gamma * (1.0 - batch.terminated[i]) * q);
         }
 
         // Critic: minimise the (importance-weighted) mean squared TD error.
         concat_rows(&batch.obs, od, &batch.actions, ad, n, &mut s.critic_in);
-        self.critic.forward(&s.critic_in, n, &mut s.tape_q);
-        s.d_q.clear();
-        td_abs.clear();
         let mut critic_loss = 0.0;
-        for (i, (&q, &y)) in s.tape_q.output().iter().zip(&s.target_q).enumerate() {
-            let err = q - y;
-            td_abs.push(err.abs());
-            critic_loss += batch.weights[i] * err * err / n as f32;
-            s.d_q.push(2.0 * batch.weights[i] * err / n as f32);
-        }
-        s.grad_q.clear();
-        s.grad_q.resize(self.critic.params().len(), 0.0);
-        self.critic.backward(&s.critic_in, &mut s.tape_q, &s.d_q, Some(&mut s.grad_q), None);
-        self.critic_opt.step(self.critic.params_mut(), &s.grad_q);
+        s.q.regress(
+            &mut self.critic,
+            &mut self.critic_opt,
+            &s.critic_in,
+            &s.target_q,
+            &batch.weights,
+            &mut critic_loss,
+        );
+        td_abs.clear();
+        td_abs.extend_from_slice(&s.q.td_abs);
 
         // Actor: ascend Q(s, mu(s)) through the critic's input gradient.
         self.actor.forward(&batch.obs, n, &mut s.tape_a);
         concat_rows(&batch.obs, od, s.tape_a.output(), ad, n, &mut s.critic_in);
-        self.critic.forward(&s.critic_in, n, &mut s.tape_q);
-        let actor_loss = -s.tape_q.output().iter().sum::<f32>() / n as f32;
-        s.d_q.clear();
-        s.d_q.resize(n, -1.0 / n as f32);
-        s.d_in.resize(n * (od + ad), 0.0);
-        self.critic.backward(&s.critic_in, &mut s.tape_q, &s.d_q, None, Some(&mut s.d_in));
-        s.d_action.clear();
-        for r in 0..n {
-            s.d_action.extend_from_slice(&s.d_in[r * (od + ad) + od..(r + 1) * (od + ad)]);
-        }
+        let actor_loss = s.q.ascend(&self.critic, &s.critic_in, ad, &mut s.d_action);
         s.grad_a.clear();
         s.grad_a.resize(self.actor.params().len(), 0.0);
         self.actor.backward(&batch.obs, &mut s.tape_a, &s.d_action, Some(&mut s.grad_a), None);

@@ -13,7 +13,7 @@
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
-use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
+use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape, sizes};
 use crate::replay::Batch;
 
 /// The regression loss on the TD error.
@@ -133,10 +133,7 @@ fn argmax(row: &[f32]) -> usize {
 impl Dqn {
     /// Initialises the network (the target starts as a copy) from `rng`.
     pub fn new(config: DqnConfig, obs_dim: usize, n_actions: usize, rng: &mut impl rand::Rng) -> Self {
-        let mut sizes = vec![obs_dim];
-        sizes.extend_from_slice(&config.hidden);
-        sizes.push(n_actions);
-        let q = Mlp::new(&sizes, Activation::Relu, Activation::Identity, rng);
+        let q = Mlp::new(&sizes(obs_dim, &config.hidden, n_actions), Activation::Relu, Activation::Identity, rng);
         Self {
             opt: Adam::new(AdamConfig { lr: config.lr, ..AdamConfig::default() }, q.params().len()),
             q_target: q.clone(),

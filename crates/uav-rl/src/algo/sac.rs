@@ -35,8 +35,7 @@
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use super::td3::concat_rows;
-use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
+use crate::nn::{Activation, Adam, AdamConfig, CriticPass, Mlp, Tape, concat_rows, sizes};
 use crate::replay::Batch;
 
 /// Lower clamp of the policy's `log_std`.
@@ -128,21 +127,20 @@ fn sample_rows(raw: &[f32], xi: &[f32], ad: usize, actions: &mut Vec<f32>, logp:
     }
 }
 
+/// Scratch buffers reused by every update; they hold no state between updates, so
+/// checkpoints leave them out.
 #[derive(Debug, Clone, Default)]
 struct Scratch {
     tape_a: Tape,
-    tapes_q: [Tape; 2],
+    /// One pass per critic: the minimum over the twins needs both alive at once.
+    q: [CriticPass; 2],
     xi: Vec<f32>,
     actions: Vec<f32>,
     logp: Vec<f32>,
     critic_in: Vec<f32>,
     target_q: Vec<f32>,
-    q1: Vec<f32>,
-    d_q: [Vec<f32>; 2],
-    d_in: Vec<f32>,
     d_action: Vec<f32>,
     d_raw: Vec<f32>,
-    grad_q: Vec<f32>,
     grad_a: Vec<f32>,
 }
 
@@ -180,13 +178,6 @@ pub struct SacLosses {
     pub alpha: f32,
     /// `-mean log pi` of the policy's samples: an estimate of its entropy (nats).
     pub entropy: f32,
-}
-
-fn sizes(input: usize, hidden: &[usize], output: usize) -> Vec<usize> {
-    let mut s = vec![input];
-    s.extend_from_slice(hidden);
-    s.push(output);
-    s
 }
 
 impl Sac {
@@ -259,11 +250,11 @@ impl Sac {
         self.actor.forward(&batch.next_obs, n, &mut s.tape_a);
         sample_rows(s.tape_a.output(), &s.xi, ad, &mut s.actions, &mut s.logp);
         concat_rows(&batch.next_obs, od, &s.actions, ad, n, &mut s.critic_in);
-        self.critic_targets[0].forward(&s.critic_in, n, &mut s.tapes_q[0]);
-        self.critic_targets[1].forward(&s.critic_in, n, &mut s.tapes_q[1]);
+        s.q[0].forward(&self.critic_targets[0], &s.critic_in);
+        s.q[1].forward(&self.critic_targets[1], &s.critic_in);
         s.target_q.clear();
         for i in 0..n {
-            let q = s.tapes_q[0].output()[i].min(s.tapes_q[1].output()[i]);
+            let q = s.q[0].tape.output()[i].min(s.q[1].tape.output()[i]);
             s.target_q.push(batch.rewards[i] + gamma * (1.0 - batch.terminated[i]) * (q - alpha * s.logp[i]));
         }
 
@@ -271,19 +262,8 @@ impl Sac {
         concat_rows(&batch.obs, od, &batch.actions, ad, n, &mut s.critic_in);
         let mut critic_loss = 0.0;
         for k in 0..2 {
-            let critic = &self.critics[k];
-            critic.forward(&s.critic_in, n, &mut s.tapes_q[k]);
-            let d_q = &mut s.d_q[k];
-            d_q.clear();
-            for (i, (&q, &y)) in s.tapes_q[k].output().iter().zip(&s.target_q).enumerate() {
-                let err = q - y;
-                critic_loss += batch.weights[i] * err * err / n as f32;
-                d_q.push(2.0 * batch.weights[i] * err / n as f32);
-            }
-            s.grad_q.clear();
-            s.grad_q.resize(critic.params().len(), 0.0);
-            critic.backward(&s.critic_in, &mut s.tapes_q[k], d_q, Some(&mut s.grad_q), None);
-            self.critic_opts[k].step(self.critics[k].params_mut(), &s.grad_q);
+            let (critic, opt) = (&mut self.critics[k], &mut self.critic_opts[k]);
+            s.q[k].regress(critic, opt, &s.critic_in, &s.target_q, &batch.weights, &mut critic_loss);
         }
 
         // Policy (eq. 5.11): descend mean(alpha log pi(a|s) - min_k Q_k(s, a)) with
@@ -321,33 +301,25 @@ impl Sac {
         self.actor.forward(obs, n, &mut s.tape_a);
         sample_rows(s.tape_a.output(), &s.xi, ad, &mut s.actions, &mut s.logp);
         concat_rows(obs, od, &s.actions, ad, n, &mut s.critic_in);
-        self.critics[0].forward(&s.critic_in, n, &mut s.tapes_q[0]);
-        self.critics[1].forward(&s.critic_in, n, &mut s.tapes_q[1]);
-        s.q1.clear();
-        s.q1.extend_from_slice(s.tapes_q[0].output());
+        s.q[0].forward(&self.critics[0], &s.critic_in);
+        s.q[1].forward(&self.critics[1], &s.critic_in);
 
         // The minimum passes its gradient to the critic that attains it (Q1 on ties).
         let mut loss = 0.0;
-        let [d1, d2] = &mut s.d_q;
-        d1.clear();
-        d2.clear();
+        let [p1, p2] = &mut s.q;
+        p1.d_q.clear();
+        p2.d_q.clear();
         for i in 0..n {
-            let (q1, q2) = (s.q1[i], s.tapes_q[1].output()[i]);
+            let (q1, q2) = (p1.tape.output()[i], p2.tape.output()[i]);
             loss += (alpha * s.logp[i] - q1.min(q2)) / n as f32;
             let first = q1 <= q2;
-            d1.push(if first { -1.0 / n as f32 } else { 0.0 });
-            d2.push(if first { 0.0 } else { -1.0 / n as f32 });
+            p1.d_q.push(if first { -1.0 / n as f32 } else { 0.0 });
+            p2.d_q.push(if first { 0.0 } else { -1.0 / n as f32 });
         }
         s.d_action.clear();
         s.d_action.resize(n * ad, 0.0);
-        s.d_in.resize(n * (od + ad), 0.0);
         for k in 0..2 {
-            self.critics[k].backward(&s.critic_in, &mut s.tapes_q[k], &s.d_q[k], None, Some(&mut s.d_in));
-            for r in 0..n {
-                for j in 0..ad {
-                    s.d_action[r * ad + j] += s.d_in[r * (od + ad) + od + j];
-                }
-            }
+            s.q[k].add_action_gradient(&self.critics[k], &s.critic_in, ad, &mut s.d_action);
         }
 
         // Chain rule to [mean | log_std] with xi fixed: du/dmean = 1, du/dlog_std = std xi,

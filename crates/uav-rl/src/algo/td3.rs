@@ -5,7 +5,8 @@
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
+use super::td3_bc;
+use crate::nn::{Activation, Adam, AdamConfig, CriticPass, Mlp, Tape, concat_rows, sizes};
 use crate::replay::Batch;
 
 /// TD3's hyperparameters. Defaults are the thesis's (section 4.2: three hidden layers of
@@ -36,7 +37,7 @@ pub struct Td3Config {
     /// TD3+BC's α (Fujimoto and Gu, 2021): when above zero the actor minimises
     /// `−(α / mean|Q1|) Q1(s, mu(s)) + |mu(s) − a|²`, `a` the replayed action, which keeps
     /// the policy near the behaviour it learns from (the landing task's polishing of a
-    /// cloned actor). Default 0: plain TD3.
+    /// cloned actor; see [`td3_bc`]). Default 0: plain TD3.
     pub bc_weight: f32,
 }
 
@@ -62,16 +63,13 @@ impl Default for Td3Config {
 #[derive(Debug, Clone, Default)]
 struct Scratch {
     tape_a: Tape,
-    tape_q: Tape,
+    /// One pass per critic; the first's `td_abs` is what [`Td3::last_td_abs`] reports.
+    q: [CriticPass; 2],
     next_actions: Vec<f32>,
     critic_in: Vec<f32>,
     target_q: Vec<f32>,
-    d_q: Vec<f32>,
-    d_in: Vec<f32>,
     d_action: Vec<f32>,
-    grad_q: Vec<f32>,
     grad_a: Vec<f32>,
-    td_abs: Vec<f32>,
 }
 
 /// The TD3 learner: an actor, twin critics, their targets and optimisers.
@@ -100,13 +98,6 @@ pub struct Td3Losses {
     pub critic: f32,
     /// `-mean Q1(s, mu(s))`, when the actor was updated this time.
     pub actor: Option<f32>,
-}
-
-fn sizes(input: usize, hidden: &[usize], output: usize) -> Vec<usize> {
-    let mut s = vec![input];
-    s.extend_from_slice(hidden);
-    s.push(output);
-    s
 }
 
 impl Td3 {
@@ -158,7 +149,7 @@ impl Td3 {
     /// clipped double-Q target; the first critic's error is the one prioritized replay
     /// ranks by, as the thesis prints a single `Q`).
     pub fn last_td_abs(&self) -> &[f32] {
-        &self.scratch.td_abs
+        &self.scratch.q[0].td_abs
     }
 
     /// One TD3 update on a sampled batch (lines 8-15 of Algorithm 4).
@@ -195,64 +186,34 @@ impl Td3 {
         // Clipped double Q target: y = r + gamma (1 - terminated) min(Q1'(s', a'), Q2'(s', a')).
         concat_rows(&batch.next_obs, od, &s.next_actions, ad, n, &mut s.critic_in);
         s.target_q.clear();
-        self.critic_targets[0].forward(&s.critic_in, n, &mut s.tape_q);
-        s.target_q.extend_from_slice(s.tape_q.output());
-        self.critic_targets[1].forward(&s.critic_in, n, &mut s.tape_q);
-        for (i, (y, &q2)) in s.target_q.iter_mut().zip(s.tape_q.output()).enumerate() {
+        s.target_q.extend_from_slice(s.q[0].forward(&self.critic_targets[0], &s.critic_in));
+        let q2 = s.q[1].forward(&self.critic_targets[1], &s.critic_in);
+        for (i, (y, &q2)) in s.target_q.iter_mut().zip(q2).enumerate() {
             *y = batch.rewards[i] + c.gamma * (1.0 - batch.terminated[i]) * y.min(q2);
         }
 
         // Critic regression toward y on (s, a), each critic with its own optimiser.
         concat_rows(&batch.obs, od, &batch.actions, ad, n, &mut s.critic_in);
         let mut critic_loss = 0.0;
-        s.td_abs.clear();
         for k in 0..2 {
-            let critic = &self.critics[k];
-            critic.forward(&s.critic_in, n, &mut s.tape_q);
-            s.d_q.clear();
-            for (i, (&q, &y)) in s.tape_q.output().iter().zip(&s.target_q).enumerate() {
-                let err = q - y;
-                if k == 0 {
-                    s.td_abs.push(err.abs());
-                }
-                critic_loss += batch.weights[i] * err * err / n as f32;
-                s.d_q.push(2.0 * batch.weights[i] * err / n as f32);
-            }
-            s.grad_q.clear();
-            s.grad_q.resize(critic.params().len(), 0.0);
-            critic.backward(&s.critic_in, &mut s.tape_q, &s.d_q, Some(&mut s.grad_q), None);
-            self.critic_opts[k].step(self.critics[k].params_mut(), &s.grad_q);
+            let (critic, opt) = (&mut self.critics[k], &mut self.critic_opts[k]);
+            s.q[k].regress(critic, opt, &s.critic_in, &s.target_q, &batch.weights, &mut critic_loss);
         }
         self.updates += 1;
 
-        // Delayed policy update: every `policy_delay` critic updates, ascend Q1(s, mu(s)),
-        // then move every target network toward its online network.
+        // Delayed policy update: every `policy_delay` critic updates, ascend Q1(s, mu(s))
+        // (plus TD3+BC's cloning term when it is on), then move every target network
+        // toward its online network.
         let mut actor_loss = None;
         if train_actor && self.updates.is_multiple_of(u64::from(c.policy_delay.max(1))) {
             self.actor.forward(&batch.obs, n, &mut s.tape_a);
             concat_rows(&batch.obs, od, s.tape_a.output(), ad, n, &mut s.critic_in);
-            self.critics[0].forward(&s.critic_in, n, &mut s.tape_q);
-            actor_loss = Some(-s.tape_q.output().iter().sum::<f32>() / n as f32);
-            s.d_q.clear();
-            s.d_q.resize(n, -1.0 / n as f32);
-            s.d_in.resize(n * (od + ad), 0.0);
-            self.critics[0].backward(&s.critic_in, &mut s.tape_q, &s.d_q, None, Some(&mut s.d_in));
-            s.d_action.clear();
-            for r in 0..n {
-                s.d_action.extend_from_slice(&s.d_in[r * (od + ad) + od..(r + 1) * (od + ad)]);
-            }
+            let mut loss = s.q[0].ascend(&self.critics[0], &s.critic_in, ad, &mut s.d_action);
             if c.bc_weight > 0.0 {
-                let mean_abs_q = (s.tape_q.output().iter().map(|q| q.abs()).sum::<f32>() / n as f32).max(1e-6);
-                let lambda = c.bc_weight / mean_abs_q;
-                let pi = s.tape_a.output();
-                let mut sq = 0.0;
-                for (i, d) in s.d_action.iter_mut().enumerate() {
-                    let diff = pi[i] - batch.actions[i];
-                    sq += diff * diff;
-                    *d = lambda * *d + 2.0 * diff / n as f32;
-                }
-                actor_loss = actor_loss.map(|l| lambda * l + sq / n as f32);
+                let (q, pi) = (s.q[0].tape.output(), s.tape_a.output());
+                loss = td3_bc::add_bc_term(c.bc_weight, q, pi, &batch.actions, &mut s.d_action, loss);
             }
+            actor_loss = Some(loss);
             s.grad_a.clear();
             s.grad_a.resize(self.actor.params().len(), 0.0);
             self.actor.backward(&batch.obs, &mut s.tape_a, &s.d_action, Some(&mut s.grad_a), None);
@@ -269,14 +230,5 @@ impl Td3 {
             }
         }
         Td3Losses { critic: critic_loss, actor: actor_loss }
-    }
-}
-
-/// Writes `[a_row | b_row]` for each of `n` rows into `out`.
-pub(crate) fn concat_rows(a: &[f32], da: usize, b: &[f32], db: usize, n: usize, out: &mut Vec<f32>) {
-    out.clear();
-    for r in 0..n {
-        out.extend_from_slice(&a[r * da..(r + 1) * da]);
-        out.extend_from_slice(&b[r * db..(r + 1) * db]);
     }
 }
