@@ -29,7 +29,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use uav_rl::Env;
-use uav_rl::agent::Agent;
+use uav_rl::agent::{Agent, Learner};
 use uav_rl::algo::{Ddpg, Dqn, Sac, Td3};
 use uav_rl::checkpoint;
 use uav_rl::policy::{POLICY_FORMAT_VERSION, Policy, PolicyMeta, save_policy};

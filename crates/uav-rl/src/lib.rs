@@ -7,6 +7,7 @@ pub mod algo;
 pub mod checkpoint;
 pub mod env;
 pub mod error;
+pub mod learner;
 pub mod nn;
 pub mod noise;
 pub mod policy;
@@ -17,3 +18,4 @@ pub mod trainer;
 
 pub use env::{AgentOutcome, Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
 pub use error::{Result, RlError};
+pub use learner::{Exploration, Learner, UpdateStats};

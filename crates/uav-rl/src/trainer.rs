@@ -12,9 +12,10 @@ use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::agent::{Agent, UpdateStats};
+use crate::agent::Agent;
 use crate::env::{Env, EpisodeInfo, ResetOptions, Space};
 use crate::error::{Result, RlError};
+use crate::learner::{Exploration, Learner, UpdateStats};
 use crate::noise::{Noise, NoiseConfig};
 use crate::replay::{Batch, Memory, MemoryConfig};
 
@@ -241,7 +242,7 @@ impl<E: Env + Clone> TrainState<E> {
                 accepted: format!("uniform (a {} update reports no TD errors)", agent.name()),
             });
         }
-        if matches!(agent, Agent::Dqn(_)) != matches!(env.action_space(), Space::Discrete { .. }) {
+        if agent.discrete_actions() != matches!(env.action_space(), Space::Discrete { .. }) {
             return Err(RlError::InvalidConfig {
                 key: "algo".into(),
                 value: agent.name().into(),
@@ -339,17 +340,16 @@ pub fn train<E: Env + Clone>(
                 Space::Discrete { n } => action.iter_mut().for_each(|a| *a = state.rng.random_range(0..*n) as f32),
                 Space::Box { .. } => action.iter_mut().for_each(|a| *a = state.rng.random_range(-1.0..=1.0)),
             }
-        } else if k == 1 {
-            state.agent.explore(&state.obs, &mut action, &mut state.noise, &mut state.rng);
         } else {
-            // One deterministic action per agent, then the joint noise process over all rows.
+            // Each agent's row from the shared policy; added noise is one process over all
+            // rows of the joint action.
             let (agent, rng) = (&mut state.agent, &mut state.rng);
-            if matches!(agent, Agent::Dqn(_) | Agent::Sac(_)) {
-                let mut unused = Noise::new(NoiseConfig::Gaussian { sigma: 0.0 }, ad);
-                act_rows(k, &state.obs, &mut action, |o, a| agent.explore(o, a, &mut unused, rng));
-            } else {
-                act_rows(k, &state.obs, &mut action, |o, a| agent.act(o, a));
-                state.noise.perturb(&mut action, rng);
+            match agent.exploration() {
+                Exploration::Sampled => act_rows(k, &state.obs, &mut action, |o, a| agent.explore(o, a, rng)),
+                Exploration::AddedNoise => {
+                    act_rows(k, &state.obs, &mut action, |o, a| agent.act(o, a));
+                    state.noise.perturb(&mut action, rng);
+                }
             }
         }
         let out = state.env.step(&action, &mut next_obs);

@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
-use uav_rl::agent::Agent;
+use uav_rl::agent::{Agent, Learner};
 use uav_rl::algo::{Ddpg, DdpgConfig, Dqn, DqnConfig, Td3, Td3Config};
 use uav_rl::env::Env;
 use uav_rl::noise::NoiseConfig;

@@ -1,9 +1,12 @@
 //! DDPG (Lillicrap et al., 2016; the thesis's Algorithm 3): one critic regressed on the
 //! one-step target of the target networks, and an actor that ascends the critic.
 
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::learner::{Exploration, Learner, UpdateStats};
 use crate::nn::{Activation, Adam, AdamConfig, CriticPass, Mlp, Tape, concat_rows, sizes};
+use crate::policy::PolicyHead;
 use crate::replay::Batch;
 
 /// DDPG's hyperparameters; defaults are the thesis's (section 4.1: three hidden layers of
@@ -156,5 +159,40 @@ impl Ddpg {
         self.updates += 1;
         let mean_abs_td = td_abs.iter().sum::<f32>() / n.max(1) as f32;
         DdpgLosses { critic: critic_loss, actor: actor_loss, mean_abs_td }
+    }
+}
+
+impl Learner for Ddpg {
+    fn name(&self) -> &'static str {
+        "ddpg"
+    }
+
+    fn discrete_actions(&self) -> bool {
+        false
+    }
+
+    fn act(&mut self, obs: &[f32], action: &mut [f32]) {
+        Ddpg::act(self, obs, action);
+    }
+
+    fn exploration(&self) -> Exploration {
+        Exploration::AddedNoise
+    }
+
+    fn update(&mut self, batch: &Batch, _rng: &mut ChaCha8Rng, td_abs: &mut Vec<f32>) -> UpdateStats {
+        let l = Ddpg::update(self, batch, td_abs);
+        UpdateStats { critic_loss: l.critic, actor_loss: Some(l.actor) }
+    }
+
+    fn reports_td(&self) -> bool {
+        true
+    }
+
+    fn actor(&self) -> &Mlp {
+        &self.actor
+    }
+
+    fn head(&self) -> PolicyHead {
+        PolicyHead::Deterministic
     }
 }

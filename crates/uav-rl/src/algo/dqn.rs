@@ -11,9 +11,12 @@
 //! `target_update_interval` updates by `tau`: `tau = 1` is DQN's periodic hard copy.
 
 use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::learner::{Exploration, Learner, UpdateStats};
 use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape, sizes};
+use crate::policy::PolicyHead;
 use crate::replay::Batch;
 
 /// The regression loss on the TD error.
@@ -229,6 +232,47 @@ impl Dqn {
         }
         let mean_abs_td = td_abs.iter().sum::<f32>() / n.max(1) as f32;
         DqnLosses { loss, mean_q: sum_q / n.max(1) as f32, mean_abs_td }
+    }
+}
+
+impl Learner for Dqn {
+    fn name(&self) -> &'static str {
+        "dqn"
+    }
+
+    fn discrete_actions(&self) -> bool {
+        true
+    }
+
+    fn act(&mut self, obs: &[f32], action: &mut [f32]) {
+        action[0] = self.greedy(obs) as f32;
+    }
+
+    /// Epsilon-greedy, on the learner's own schedule.
+    fn exploration(&self) -> Exploration {
+        Exploration::Sampled
+    }
+
+    fn explore(&mut self, obs: &[f32], action: &mut [f32], rng: &mut ChaCha8Rng) {
+        action[0] = Dqn::act(self, obs, rng) as f32;
+    }
+
+    fn update(&mut self, batch: &Batch, _rng: &mut ChaCha8Rng, td_abs: &mut Vec<f32>) -> UpdateStats {
+        let l = Dqn::update(self, batch, td_abs);
+        UpdateStats { critic_loss: l.loss, actor_loss: None }
+    }
+
+    fn reports_td(&self) -> bool {
+        true
+    }
+
+    /// The Q-network: the policy file's argmax head picks its largest output.
+    fn actor(&self) -> &Mlp {
+        &self.q
+    }
+
+    fn head(&self) -> PolicyHead {
+        PolicyHead::Argmax
     }
 }
 

@@ -32,10 +32,13 @@
 //! - Importance weights of a prioritised batch weight the critic loss only, as in TD3; the
 //!   policy and temperature losses are plain means over the batch's states.
 
+use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
+use crate::learner::{Exploration, Learner, UpdateStats};
 use crate::nn::{Activation, Adam, AdamConfig, CriticPass, Mlp, Tape, concat_rows, sizes};
+use crate::policy::PolicyHead;
 use crate::replay::Batch;
 
 /// Lower clamp of the policy's `log_std`.
@@ -343,6 +346,48 @@ impl Sac {
         s.grad_a.resize(self.actor.params().len(), 0.0);
         self.actor.backward(obs, &mut s.tape_a, &s.d_raw, Some(&mut s.grad_a), None);
         loss
+    }
+}
+
+impl Learner for Sac {
+    fn name(&self) -> &'static str {
+        "sac"
+    }
+
+    fn discrete_actions(&self) -> bool {
+        false
+    }
+
+    fn act(&mut self, obs: &[f32], action: &mut [f32]) {
+        self.act_deterministic(obs, action);
+    }
+
+    /// SAC explores by sampling its own stochastic policy; it needs no added noise.
+    fn exploration(&self) -> Exploration {
+        Exploration::Sampled
+    }
+
+    fn explore(&mut self, obs: &[f32], action: &mut [f32], rng: &mut ChaCha8Rng) {
+        self.act_stochastic(obs, rng, action);
+    }
+
+    fn update(&mut self, batch: &Batch, rng: &mut ChaCha8Rng, _td_abs: &mut Vec<f32>) -> UpdateStats {
+        let l = Sac::update(self, batch, rng);
+        UpdateStats { critic_loss: l.critic, actor_loss: Some(l.actor) }
+    }
+
+    /// The twin critics regress on one shared target and no single TD error ranks a
+    /// transition, so SAC reports none.
+    fn reports_td(&self) -> bool {
+        false
+    }
+
+    fn actor(&self) -> &Mlp {
+        &self.actor
+    }
+
+    fn head(&self) -> PolicyHead {
+        PolicyHead::SquashedGaussianMean
     }
 }
 

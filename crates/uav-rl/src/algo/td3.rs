@@ -2,11 +2,14 @@
 //! delayed policy updates and target policy smoothing, read top to bottom in the order of
 //! the pseudo-code.
 
+use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use super::td3_bc;
+use crate::learner::{Exploration, Learner, UpdateStats};
 use crate::nn::{Activation, Adam, AdamConfig, CriticPass, Mlp, Tape, concat_rows, sizes};
+use crate::policy::PolicyHead;
 use crate::replay::Batch;
 
 /// TD3's hyperparameters. Defaults are the thesis's (section 4.2: three hidden layers of
@@ -230,5 +233,42 @@ impl Td3 {
             }
         }
         Td3Losses { critic: critic_loss, actor: actor_loss }
+    }
+}
+
+impl Learner for Td3 {
+    fn name(&self) -> &'static str {
+        "td3"
+    }
+
+    fn discrete_actions(&self) -> bool {
+        false
+    }
+
+    fn act(&mut self, obs: &[f32], action: &mut [f32]) {
+        Td3::act(self, obs, action);
+    }
+
+    fn exploration(&self) -> Exploration {
+        Exploration::AddedNoise
+    }
+
+    fn update(&mut self, batch: &Batch, rng: &mut ChaCha8Rng, td_abs: &mut Vec<f32>) -> UpdateStats {
+        let l = Td3::update(self, batch, rng);
+        td_abs.clear();
+        td_abs.extend_from_slice(self.last_td_abs());
+        UpdateStats { critic_loss: l.critic, actor_loss: l.actor }
+    }
+
+    fn reports_td(&self) -> bool {
+        true
+    }
+
+    fn actor(&self) -> &Mlp {
+        &self.actor
+    }
+
+    fn head(&self) -> PolicyHead {
+        PolicyHead::Deterministic
     }
 }
