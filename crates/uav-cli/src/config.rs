@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use uav_rl::algo::{DdpgConfig, DqnConfig, SacConfig, Td3Config};
+use uav_rl::RlError;
+use uav_rl::algo::{AlgoConfig, DdpgConfig, DqnConfig, SacConfig, Td3Config};
 use uav_rl::noise::NoiseConfig;
 use uav_rl::replay::{DerbConfig, MemoryConfig};
 use uav_rl::tasks::{FormationTaskConfig, PathFollowingConfig};
@@ -40,10 +41,7 @@ pub fn presets(task: &str) -> &'static [&'static str] {
 /// The config section an algorithm's settings live in (`derb-ddpg` is DDPG with another
 /// buffer).
 fn section_of(algo: &str) -> &str {
-    match algo {
-        "derb-ddpg" => "ddpg",
-        other => other,
-    }
+    uav_rl::algo::algorithm(algo).map_or(algo, |a| a.section)
 }
 
 /// Everything a run needs, as written to the run directory's `config.toml`.
@@ -106,6 +104,25 @@ impl RunConfig {
         .filter(|(_, present)| *present)
         .map(|(name, _)| *name)
         .collect()
+    }
+
+    /// The algorithm sections that are present, as tagged configs.
+    fn algo_sections(&self) -> Vec<AlgoConfig> {
+        [
+            self.td3.clone().map(AlgoConfig::Td3),
+            self.ddpg.clone().map(AlgoConfig::Ddpg),
+            self.dqn.clone().map(AlgoConfig::Dqn),
+            self.sac.clone().map(AlgoConfig::Sac),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
+    }
+
+    /// The settings of the algorithm `algo` names, when its section is present.
+    pub fn algo_config(&self) -> Option<AlgoConfig> {
+        let want = section_of(&self.algo);
+        self.algo_sections().into_iter().find(|a| a.section() == want)
     }
 }
 
@@ -440,8 +457,11 @@ fn typed(table: toml::Table, source: &dyn Fn(&str) -> String) -> Result<RunConfi
         return Err(UsageError::new(format!("missing section [{want}]")));
     }
     check_task(&config, source)?;
-    check_algo(&config).map_err(|(key, value, accepted)| {
-        UsageError::new(format!("{}: invalid value for '{key}': {value} (accepted: {accepted})", source(&key)))
+    check_algo(&config).map_err(|e| match e {
+        RlError::InvalidConfig { key, value, accepted } => {
+            UsageError::new(format!("{}: invalid value for '{key}': {value} (accepted: {accepted})", source(&key)))
+        }
+        other => UsageError::new(format!("{}: {other}", source(want))),
     })?;
     Ok(config)
 }
@@ -534,72 +554,9 @@ fn check_task(c: &RunConfig, source: &dyn Fn(&str) -> String) -> Result<(), Usag
     Ok(())
 }
 
-type Invalid = (String, String, &'static str);
-
-fn check_algo(c: &RunConfig) -> Result<(), Invalid> {
-    let check_common = |section: &str, hidden: [&Vec<usize>; 2], lrs: [f32; 2], gamma: f32, tau: f32| {
-        for (name, h) in ["actor_hidden", "critic_hidden"].iter().zip(hidden) {
-            if h.is_empty() || h.iter().any(|&w| w == 0 || w > 4096) {
-                return Err((format!("{section}.{name}"), format!("{h:?}"), "a non-empty list of widths in 1..=4096"));
-            }
-        }
-        for (name, lr) in ["actor_lr", "critic_lr"].iter().zip(lrs) {
-            if !(lr.is_finite() && lr > 0.0) {
-                return Err((format!("{section}.{name}"), lr.to_string(), "a number > 0"));
-            }
-        }
-        if !(gamma > 0.0 && gamma <= 1.0) {
-            return Err((format!("{section}.gamma"), gamma.to_string(), "a number in (0, 1]"));
-        }
-        if !(tau > 0.0 && tau <= 1.0) {
-            return Err((format!("{section}.tau"), tau.to_string(), "a number in (0, 1]"));
-        }
-        Ok(())
-    };
-    if let Some(t) = &c.td3 {
-        check_common("td3", [&t.actor_hidden, &t.critic_hidden], [t.actor_lr, t.critic_lr], t.gamma, t.tau)?;
-        if t.policy_delay == 0 {
-            return Err(("td3.policy_delay".into(), "0".into(), "an integer >= 1"));
-        }
-        if !(t.target_noise >= 0.0 && t.target_noise_clip >= 0.0) {
-            return Err(("td3.target_noise".into(), t.target_noise.to_string(), "numbers >= 0"));
-        }
-    }
-    if let Some(d) = &c.ddpg {
-        check_common("ddpg", [&d.actor_hidden, &d.critic_hidden], [d.actor_lr, d.critic_lr], d.gamma, d.tau)?;
-    }
-    if let Some(d) = &c.dqn {
-        if d.hidden.is_empty() || d.hidden.iter().any(|&w| w == 0 || w > 4096) {
-            return Err(("dqn.hidden".into(), format!("{:?}", d.hidden), "a non-empty list of widths in 1..=4096"));
-        }
-        if !(d.lr.is_finite() && d.lr > 0.0) {
-            return Err(("dqn.lr".into(), d.lr.to_string(), "a number > 0"));
-        }
-        if !(d.gamma > 0.0 && d.gamma <= 1.0) {
-            return Err(("dqn.gamma".into(), d.gamma.to_string(), "a number in (0, 1]"));
-        }
-        if !(d.tau > 0.0 && d.tau <= 1.0) {
-            return Err(("dqn.tau".into(), d.tau.to_string(), "a number in (0, 1]"));
-        }
-        if d.target_update_interval == 0 {
-            return Err(("dqn.target_update_interval".into(), "0".into(), "an integer >= 1"));
-        }
-        for (key, v) in [("dqn.epsilon_start", d.epsilon_start), ("dqn.epsilon_end", d.epsilon_end)] {
-            if !(0.0..=1.0).contains(&v) {
-                return Err((key.into(), v.to_string(), "a number in [0, 1]"));
-            }
-        }
-    }
-    if let Some(a) = &c.sac {
-        check_common("sac", [&a.actor_hidden, &a.critic_hidden], [a.actor_lr, a.critic_lr], a.gamma, a.tau)?;
-        if !(a.alpha_lr.is_finite() && a.alpha_lr > 0.0) {
-            return Err(("sac.alpha_lr".into(), a.alpha_lr.to_string(), "a number > 0"));
-        }
-        if !(a.initial_alpha.is_finite() && a.initial_alpha > 0.0) {
-            return Err(("sac.initial_alpha".into(), a.initial_alpha.to_string(), "a number > 0"));
-        }
-    }
-    Ok(())
+/// Each present algorithm section's own checks ([`AlgoConfig::validate`]).
+fn check_algo(c: &RunConfig) -> Result<(), RlError> {
+    c.algo_sections().iter().try_for_each(AlgoConfig::validate)
 }
 
 fn read_table(path: &Path) -> Result<toml::Table, UsageError> {

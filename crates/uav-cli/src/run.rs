@@ -29,15 +29,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use uav_rl::Env;
+use uav_rl::ResetOptions;
 use uav_rl::agent::{Agent, Learner};
-use uav_rl::algo::{Ddpg, Dqn, Sac, Td3};
 use uav_rl::checkpoint;
 use uav_rl::policy::{POLICY_FORMAT_VERSION, Policy, PolicyMeta, save_policy};
 use uav_rl::tasks::formation::FormationScenario;
 use uav_rl::tasks::path_following::Scenario;
 use uav_rl::tasks::{FormationEnv, PathFollowing, Pendulum};
 use uav_rl::trainer::{self, EpisodeRecord, EvalRecord, TrainObserver, TrainState};
-use uav_rl::{ResetOptions, Space};
 
 use crate::config::{self, Overrides, RunConfig};
 use crate::error::UsageError;
@@ -52,20 +51,9 @@ pub(crate) fn loop_rng(seed: u64) -> ChaCha8Rng {
 }
 
 fn make_agent(c: &RunConfig, env: &impl Env, rng: &mut ChaCha8Rng) -> Result<Agent> {
-    let (obs_dim, act_dim, _) = trainer::agent_dims(env)?;
-    Ok(match c.algo.as_str() {
-        "td3" => Agent::Td3(Box::new(Td3::new(c.td3.clone().expect("validated"), obs_dim, act_dim, rng))),
-        "sac" => Agent::Sac(Box::new(Sac::new(c.sac.clone().expect("validated"), obs_dim, act_dim, rng))),
-        "dqn" => {
-            let Space::Discrete { n } = env.action_space() else {
-                return Err(
-                    UsageError::new(format!("algo dqn needs a discrete action space; {} has none", c.task)).into()
-                );
-            };
-            Agent::Dqn(Box::new(Dqn::new(c.dqn.clone().expect("validated"), obs_dim, n, rng)))
-        }
-        _ => Agent::Ddpg(Box::new(Ddpg::new(c.ddpg.clone().expect("validated"), obs_dim, act_dim, rng))),
-    })
+    let (obs_space, action_space) = trainer::agent_spaces(env)?;
+    let algo = c.algo_config().expect("validated");
+    Ok(algo.build(&obs_space, &action_space, rng).map_err(|e| UsageError::new(format!("{}: {e}", c.task)))?)
 }
 
 /// The task's environment as the run's config describes it, with `scenario` (a task's

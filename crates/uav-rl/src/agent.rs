@@ -89,3 +89,29 @@ impl Learner for Agent {
         self.learner().head()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algo::AlgoConfig;
+    use crate::env::Space;
+    use rand::SeedableRng;
+
+    #[test]
+    fn checkpoints_tag_each_algorithm_by_its_variant_index() {
+        // A checkpoint written before an algorithm was added must still load: the tags of
+        // the existing variants never move.
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let (obs, boxed, discrete) =
+            (Space::uniform_box(2, -1.0, 1.0), Space::uniform_box(1, -1.0, 1.0), Space::Discrete { n: 3 });
+        for (tag, name) in [(0u8, "ddpg"), (1, "td3"), (2, "sac"), (3, "dqn")] {
+            let space = if name == "dqn" { &discrete } else { &boxed };
+            let agent = AlgoConfig::default_for(name).unwrap().build(&obs, space, &mut rng).unwrap();
+            assert_eq!(agent.name(), name);
+            let bytes = postcard::to_allocvec(&agent).unwrap();
+            assert_eq!(bytes[0], tag, "{name}");
+            let back: Agent = postcard::from_bytes(&bytes).unwrap();
+            assert_eq!(back.actor().params(), agent.actor().params());
+        }
+    }
+}

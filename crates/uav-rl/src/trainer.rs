@@ -228,6 +228,17 @@ pub fn agent_dims(env: &impl Env) -> Result<(usize, usize, usize)> {
     Ok((obs / k, act / k, k))
 }
 
+/// One agent's observation and action spaces in `env`: the whole spaces, or the first
+/// agent's part of them when agents share a policy (what a learner is built for).
+pub fn agent_spaces(env: &impl Env) -> Result<(Space, Space)> {
+    let (obs_dim, act_dim, _) = agent_dims(env)?;
+    let first = |space: Space, dim: usize| match space {
+        Space::Box { low, high } => Space::Box { low: low[..dim].to_vec(), high: high[..dim].to_vec() },
+        discrete @ Space::Discrete { .. } => discrete,
+    };
+    Ok((first(env.observation_space(), obs_dim), first(env.action_space(), act_dim)))
+}
+
 impl<E: Env + Clone> TrainState<E> {
     /// A fresh run: the environment is reset with `seed`, the loop's generator is seeded
     /// from `seed` on a separate stream.
@@ -242,13 +253,7 @@ impl<E: Env + Clone> TrainState<E> {
                 accepted: format!("uniform (a {} update reports no TD errors)", agent.name()),
             });
         }
-        if agent.discrete_actions() != matches!(env.action_space(), Space::Discrete { .. }) {
-            return Err(RlError::InvalidConfig {
-                key: "algo".into(),
-                value: agent.name().into(),
-                accepted: "dqn for a discrete action space, an actor-critic learner for a continuous one".into(),
-            });
-        }
+        crate::algo::check_action_space(agent.name(), agent.discrete_actions(), &env.action_space())?;
         let mut obs = vec![0.0; env.observation_space().dim()];
         env.reset(Some(seed), &ResetOptions::default(), &mut obs)?;
         Ok(Self {

@@ -4,6 +4,8 @@
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use super::config::check_actor_critic;
+use crate::error::Result;
 use crate::learner::{Exploration, Learner, UpdateStats};
 use crate::nn::{Activation, Adam, AdamConfig, CriticPass, Mlp, Tape, concat_rows, sizes};
 use crate::policy::PolicyHead;
@@ -38,6 +40,14 @@ impl Default for DdpgConfig {
             gamma: 0.98,
             tau: 0.003,
         }
+    }
+}
+
+impl DdpgConfig {
+    /// Checks every value, naming the key (as `ddpg.KEY`) when one is out of range.
+    pub fn validate(&self) -> Result<()> {
+        let hidden = [&self.actor_hidden[..], &self.critic_hidden[..]];
+        check_actor_critic("ddpg", hidden, [self.actor_lr, self.critic_lr], self.gamma, self.tau)
     }
 }
 

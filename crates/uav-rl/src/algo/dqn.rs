@@ -14,6 +14,8 @@ use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use super::config::{check_hidden, check_lr, check_unit, invalid};
+use crate::error::Result;
 use crate::learner::{Exploration, Learner, UpdateStats};
 use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape, sizes};
 use crate::policy::PolicyHead;
@@ -76,6 +78,23 @@ impl Default for DqnConfig {
 }
 
 impl DqnConfig {
+    /// Checks every value, naming the key (as `dqn.KEY`) when one is out of range.
+    pub fn validate(&self) -> Result<()> {
+        check_hidden("dqn.hidden".into(), &self.hidden)?;
+        check_lr("dqn.lr".into(), self.lr)?;
+        check_unit("dqn.gamma".into(), self.gamma)?;
+        check_unit("dqn.tau".into(), self.tau)?;
+        if self.target_update_interval == 0 {
+            return Err(invalid("dqn.target_update_interval", 0, "an integer >= 1"));
+        }
+        for (key, v) in [("dqn.epsilon_start", self.epsilon_start), ("dqn.epsilon_end", self.epsilon_end)] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(invalid(key, v, "a number in [0, 1]"));
+            }
+        }
+        Ok(())
+    }
+
     /// The exploration rate after `t` exploratory actions.
     pub fn epsilon(&self, t: u64) -> f32 {
         if t >= self.epsilon_decay_steps {

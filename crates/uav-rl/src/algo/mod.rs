@@ -1,6 +1,8 @@
-//! The learning algorithms, one file each.
+//! The learning algorithms, one file each, and the tagged config that names and builds
+//! the ones the trainer drives.
 
 pub mod bc;
+pub mod config;
 pub mod ddpg;
 pub mod dqn;
 pub mod qlearning;
@@ -9,6 +11,7 @@ pub mod td3;
 pub mod td3_bc;
 
 pub use bc::{Bc, BcConfig};
+pub use config::{ALGORITHMS, AlgoConfig, AlgoName, algorithm, check_action_space};
 pub use ddpg::{Ddpg, DdpgConfig, DdpgLosses};
 pub use dqn::{Dqn, DqnConfig, DqnLoss, DqnLosses};
 pub use qlearning::{DenseTable, QLearning, QLearningConfig, QTable, SparseTable, UpdateRule};

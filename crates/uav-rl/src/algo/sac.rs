@@ -36,6 +36,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
+use super::config::{check_actor_critic, check_lr, invalid};
+use crate::error::Result;
 use crate::learner::{Exploration, Learner, UpdateStats};
 use crate::nn::{Activation, Adam, AdamConfig, CriticPass, Mlp, Tape, concat_rows, sizes};
 use crate::policy::PolicyHead;
@@ -94,6 +96,17 @@ impl Default for SacConfig {
 }
 
 impl SacConfig {
+    /// Checks every value, naming the key (as `sac.KEY`) when one is out of range.
+    pub fn validate(&self) -> Result<()> {
+        let hidden = [&self.actor_hidden[..], &self.critic_hidden[..]];
+        check_actor_critic("sac", hidden, [self.actor_lr, self.critic_lr], self.gamma, self.tau)?;
+        check_lr("sac.alpha_lr".into(), self.alpha_lr)?;
+        if !(self.initial_alpha.is_finite() && self.initial_alpha > 0.0) {
+            return Err(invalid("sac.initial_alpha", self.initial_alpha, "a number > 0"));
+        }
+        Ok(())
+    }
+
     /// The target entropy for an action space of `act_dim` dimensions.
     pub fn target_entropy_for(&self, act_dim: usize) -> f32 {
         self.target_entropy.unwrap_or(-(act_dim as f32))

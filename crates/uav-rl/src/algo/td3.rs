@@ -6,7 +6,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
+use super::config::{check_actor_critic, invalid};
 use super::td3_bc;
+use crate::error::Result;
 use crate::learner::{Exploration, Learner, UpdateStats};
 use crate::nn::{Activation, Adam, AdamConfig, CriticPass, Mlp, Tape, concat_rows, sizes};
 use crate::policy::PolicyHead;
@@ -58,6 +60,21 @@ impl Default for Td3Config {
             target_noise_clip: 0.5,
             bc_weight: 0.0,
         }
+    }
+}
+
+impl Td3Config {
+    /// Checks every value, naming the key (as `td3.KEY`) when one is out of range.
+    pub fn validate(&self) -> Result<()> {
+        let hidden = [&self.actor_hidden[..], &self.critic_hidden[..]];
+        check_actor_critic("td3", hidden, [self.actor_lr, self.critic_lr], self.gamma, self.tau)?;
+        if self.policy_delay == 0 {
+            return Err(invalid("td3.policy_delay", 0, "an integer >= 1"));
+        }
+        if !(self.target_noise >= 0.0 && self.target_noise_clip >= 0.0) {
+            return Err(invalid("td3.target_noise", self.target_noise, "numbers >= 0"));
+        }
+        Ok(())
     }
 }
 
