@@ -1,0 +1,305 @@
+//! The register-tiled loops of every instruction set, generated once per set by one
+//! macro, and the tile, panel-packing and dot-product bodies they share.
+
+use super::{Dots, Job, KC, Product, Start, View};
+
+/// The loops of one instruction set, every function compiled with its target features:
+/// `C (+)= A·B` in blocks of [`KC`] rows of `B`, panels `W1` wide (`W2` or `W3` at the
+/// right edge when they cover it), tiles of `MR` rows (8, 4, 2, 1 at the bottom edge),
+/// and dot products with `DOT` partial sums. Each tile shape is its own function, so its
+/// loops are unrolled and its accumulators kept in registers whatever the surrounding
+/// code.
+macro_rules! kernels {
+    (
+        $(#[$feature:meta])*
+        mod $name:ident { mr: $mr:literal, widths: [$w1:literal, $w2:literal, $w3:literal], dot: $dot:literal, fma: $fma:literal }
+    ) => {
+        pub(super) mod $name {
+            use super::{Block, Dots, Job, KC, Product, Start, View, dot_body, pack_panel, tile_body};
+
+            const MR: usize = $mr;
+            const W1: usize = $w1;
+            const W2: usize = $w2;
+            const W3: usize = $w3;
+
+            $(#[$feature])*
+            pub(in crate::nn::kernels) fn run(job: Job<'_>, panel: &mut Vec<f32>) {
+                match job {
+                    Job::Product(p) => product(p, panel),
+                    Job::Dots(d) => dots(d),
+                }
+            }
+
+            $(#[$feature])*
+            fn dots(d: Dots<'_>) {
+                let Dots { x, w, bias, out, n_in, n_out } = d;
+                for (xb, ob) in x.chunks_exact(n_in).zip(out.chunks_exact_mut(n_out)) {
+                    for ((y, wo), &b) in ob.iter_mut().zip(w.chunks_exact(n_in)).zip(bias) {
+                        *y = b + dot_body::<$dot, $fma>(xb, wo);
+                    }
+                }
+            }
+
+            $(#[$feature])*
+            fn product(p: Product<'_>, panel: &mut Vec<f32>) {
+                let Product { m, n, k, a, b, c, rsc, csc, start } = p;
+                if panel.len() < (KC + MR) * W1 {
+                    panel.resize((KC + MR) * W1, 0.0);
+                }
+                let (edge, panel) = panel.split_at_mut(MR * W1);
+                let mut p0 = 0;
+                while p0 < k {
+                    let kc = KC.min(k - p0);
+                    let mut j0 = 0;
+                    while j0 < n {
+                        let left = n - j0;
+                        let start = if p0 == 0 { start } else { Start::C };
+                        let blk = Block { a, p0, kc, j0, nw: left.min(W1), start };
+                        // One instance per way of reading `A`, so each tile has a single
+                        // accumulation loop.
+                        j0 += match (left > W2, left > W3, a.cs == 1) {
+                            (true, _, true) => panel_pass::<W1, false>(&blk, b, c, rsc, csc, m, panel, edge),
+                            (true, _, false) => panel_pass::<W1, true>(&blk, b, c, rsc, csc, m, panel, edge),
+                            (false, true, true) => panel_pass::<W2, false>(&blk, b, c, rsc, csc, m, panel, edge),
+                            (false, true, false) => panel_pass::<W2, true>(&blk, b, c, rsc, csc, m, panel, edge),
+                            (false, false, true) => panel_pass::<W3, false>(&blk, b, c, rsc, csc, m, panel, edge),
+                            (false, false, false) => panel_pass::<W3, true>(&blk, b, c, rsc, csc, m, panel, edge),
+                        };
+                    }
+                    p0 += kc;
+                }
+            }
+
+            /// Packs one panel of `B`, `W` wide, runs every row tile of `A` over it and
+            /// returns `W`. `edge` is scratch for tiles that cross the right edge of `C`.
+            $(#[$feature])*
+            #[allow(clippy::too_many_arguments)]
+            fn panel_pass<const W: usize, const ACOL: bool>(
+                blk: &Block<'_>,
+                b: View<'_>,
+                c: &mut [f32],
+                rsc: usize,
+                csc: usize,
+                m: usize,
+                panel: &mut [f32],
+                edge: &mut [f32],
+            ) -> usize {
+                let (edge, _) = edge.as_chunks_mut::<W>();
+                let (bp, _) = panel.as_chunks_mut::<W>();
+                let bp = &mut bp[..blk.kc];
+                let nw = blk.nw.min(W);
+                pack_panel::<W>(b, blk.p0, blk.j0, nw, bp);
+                let bp = &*bp;
+                let blk = Block { nw, ..*blk };
+                let mut i0 = 0;
+                while i0 + MR <= m {
+                    tile::<MR, W, ACOL>(&blk, i0, bp, c, rsc, csc, edge);
+                    i0 += MR;
+                }
+                let rem = m - i0;
+                if MR > 8 && rem & 8 != 0 {
+                    tile::<8, W, ACOL>(&blk, i0, bp, c, rsc, csc, edge);
+                    i0 += 8;
+                }
+                if MR > 4 && rem & 4 != 0 {
+                    tile::<4, W, ACOL>(&blk, i0, bp, c, rsc, csc, edge);
+                    i0 += 4;
+                }
+                if MR > 2 && rem & 2 != 0 {
+                    tile::<2, W, ACOL>(&blk, i0, bp, c, rsc, csc, edge);
+                    i0 += 2;
+                }
+                if rem & 1 != 0 {
+                    tile::<1, W, ACOL>(&blk, i0, bp, c, rsc, csc, edge);
+                }
+                W
+            }
+
+            $(#[$feature])*
+            #[inline(never)]
+            fn tile<const R: usize, const W: usize, const ACOL: bool>(
+                blk: &Block<'_>,
+                i0: usize,
+                bp: &[[f32; W]],
+                c: &mut [f32],
+                rsc: usize,
+                csc: usize,
+                edge: &mut [[f32; W]],
+            ) {
+                tile_body::<R, W, $fma, ACOL>(blk, i0, bp, c, rsc, csc, edge);
+            }
+        }
+    };
+}
+
+kernels!(mod portable { mr: 4, widths: [8, 8, 4], dot: 8, fma: false });
+#[cfg(target_arch = "x86_64")]
+kernels!(#[target_feature(enable = "avx2,fma")] mod avx2 { mr: 6, widths: [16, 8, 8], dot: 8, fma: true });
+#[cfg(target_arch = "x86_64")]
+kernels!(
+    #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+    mod avx512 { mr: 12, widths: [32, 16, 8], dot: 16, fma: true }
+);
+
+/// One panel's worth of work: rows `p0..p0 + kc` of `B` by columns `j0..j0 + nw`.
+#[derive(Debug, Clone, Copy)]
+struct Block<'a> {
+    a: View<'a>,
+    p0: usize,
+    kc: usize,
+    j0: usize,
+    nw: usize,
+    start: Start<'a>,
+}
+
+/// Copies `B[p0 + p, j0 + j]` to `bp[p][j]` for `j < nw`, zeros for `nw <= j < W`.
+#[inline(always)]
+fn pack_panel<const W: usize>(b: View<'_>, p0: usize, j0: usize, nw: usize, bp: &mut [[f32; W]]) {
+    let kc = bp.len();
+    if b.cs == 1 {
+        for (p, dst) in bp.iter_mut().enumerate() {
+            let src = &b.data[(p0 + p) * b.rs + j0..];
+            if nw == W {
+                *dst = *src.first_chunk::<W>().unwrap();
+            } else {
+                dst[..nw].copy_from_slice(&src[..nw]);
+                dst[nw..].fill(0.0);
+            }
+        }
+    } else {
+        // Column `j` of this block of `B` is contiguous when `rs == 1`; a transposing copy.
+        if nw < W {
+            bp.iter_mut().for_each(|dst| dst[nw..].fill(0.0));
+        }
+        for j in 0..nw {
+            let start = p0 * b.rs + (j0 + j) * b.cs;
+            if b.rs == 1 {
+                for (dst, &v) in bp.iter_mut().zip(&b.data[start..start + kc]) {
+                    dst[j] = v;
+                }
+            } else {
+                for (p, dst) in bp.iter_mut().enumerate() {
+                    dst[j] = b.data[start + p * b.rs];
+                }
+            }
+        }
+    }
+}
+
+/// `a * b + c`, fused or not.
+#[inline(always)]
+fn madd<const FMA: bool>(a: f32, b: f32, c: f32) -> f32 {
+    if FMA { a.mul_add(b, c) } else { a * b + c }
+}
+
+/// Dot product with `L` partial sums (lane `l` takes the elements `l mod L` of the whole
+/// chunks), summed pairwise in a fixed order, plus the tail's chain.
+#[inline(always)]
+fn dot_body<const L: usize, const FMA: bool>(a: &[f32], b: &[f32]) -> f32 {
+    let (ca, ta) = a.as_chunks::<L>();
+    let (cb, tb) = b.as_chunks::<L>();
+    let mut acc = [0.0f32; L];
+    for (x, y) in ca.iter().zip(cb) {
+        for l in 0..L {
+            acc[l] = madd::<FMA>(x[l], y[l], acc[l]);
+        }
+    }
+    let mut width = L;
+    while width > 1 {
+        width /= 2;
+        for l in 0..width {
+            acc[l] += acc[l + width];
+        }
+    }
+    let mut tail = 0.0;
+    for (&x, &y) in ta.iter().zip(tb) {
+        tail = madd::<FMA>(x, y, tail);
+    }
+    acc[0] + tail
+}
+
+/// Rows `i0..i0 + R` of `C` by the panel's columns: start, accumulate over the block's
+/// `kc` rows of `B`, store. `A` is read a column (`ACOL`, `rs == 1`) or a row (`cs == 1`)
+/// at a time. A tile that is not whole rows of `C` goes through `edge`, so that the
+/// accumulators are only ever indexed by constants and stay in registers.
+#[inline(always)]
+fn tile_body<const R: usize, const W: usize, const FMA: bool, const ACOL: bool>(
+    blk: &Block<'_>,
+    i0: usize,
+    bp: &[[f32; W]],
+    c: &mut [f32],
+    rsc: usize,
+    csc: usize,
+    edge: &mut [[f32; W]],
+) {
+    let Block { a, p0, kc, j0, nw, start } = *blk;
+    let full = csc == 1 && nw == W;
+    let edge = &mut edge[..R];
+    let mut acc = [[0.0f32; W]; R];
+    match start {
+        Start::Zero => {}
+        Start::C if full => {
+            for r in 0..R {
+                acc[r] = *c[(i0 + r) * rsc + j0..].first_chunk::<W>().unwrap();
+            }
+        }
+        Start::C => {
+            for (r, row) in edge.iter_mut().enumerate() {
+                for (j, v) in row[..nw].iter_mut().enumerate() {
+                    *v = c[(i0 + r) * rsc + (j0 + j) * csc];
+                }
+                row[nw..].fill(0.0);
+            }
+            acc = *edge.first_chunk::<R>().unwrap();
+        }
+        Start::ColBias(bias) => {
+            let row = &mut edge[0];
+            row[..nw].copy_from_slice(&bias[j0..j0 + nw]);
+            row[nw..].fill(0.0);
+            acc = [edge[0]; R];
+        }
+        Start::RowBias(bias) => {
+            let col: &[f32; R] = bias[i0..].first_chunk::<R>().unwrap();
+            for r in 0..R {
+                acc[r] = [col[r]; W];
+            }
+        }
+    }
+    let bp = &bp[..kc];
+    if !ACOL {
+        let mut rows: [&[f32]; R] = [&[]; R];
+        for (r, row) in rows.iter_mut().enumerate() {
+            *row = &a.data[(i0 + r) * a.rs + p0..][..kc];
+        }
+        for p in 0..kc {
+            let bv = &bp[p];
+            for r in 0..R {
+                let av = rows[r][p];
+                for j in 0..W {
+                    acc[r][j] = madd::<FMA>(av, bv[j], acc[r][j]);
+                }
+            }
+        }
+    } else {
+        for (p, bv) in bp.iter().enumerate() {
+            let av: &[f32; R] = a.data[(p0 + p) * a.cs + i0..].first_chunk::<R>().unwrap();
+            for r in 0..R {
+                for j in 0..W {
+                    acc[r][j] = madd::<FMA>(av[r], bv[j], acc[r][j]);
+                }
+            }
+        }
+    }
+    if full {
+        for r in 0..R {
+            *c[(i0 + r) * rsc + j0..].first_chunk_mut::<W>().unwrap() = acc[r];
+        }
+    } else {
+        *edge.first_chunk_mut::<R>().unwrap() = acc;
+        for (r, row) in edge.iter().enumerate() {
+            for (j, &v) in row[..nw].iter().enumerate() {
+                c[(i0 + r) * rsc + (j0 + j) * csc] = v;
+            }
+        }
+    }
+}
