@@ -1,0 +1,115 @@
+use super::*;
+use uav_dynamics::frames::rotation_body_to_earth;
+
+/// The classic PD law of `uav sim formation`, through the observation's units.
+fn pd(env: &FormationEnv, action: &mut [f32]) {
+    let lp = env.leader_point();
+    for i in 0..FOLLOWERS {
+        let slot = env.slots().slot(i, &lp);
+        let x = FollowerState::from(env.followers[i]);
+        let rel = RelativeState::new(&slot, &x);
+        let a_i = slot.acceleration + rel.offset_m * 0.25 + rel.offset_rate_mps * 1.0;
+        let a_b = rotation_body_to_earth(0.0, x[5], x[4]).transpose() * a_i / 4.0;
+        for k in 0..3 {
+            action[3 * i + k] = a_b[k].clamp(-1.0, 1.0) as f32;
+        }
+    }
+}
+
+fn fly(env: &mut FormationEnv, seed: u64, controlled: bool) -> (f64, EpisodeInfo) {
+    let mut obs = vec![0.0f32; OBS_DIM * FOLLOWERS];
+    let mut action = vec![0.0f32; ACT_DIM * FOLLOWERS];
+    env.reset(Some(seed), &ResetOptions::default(), &mut obs).unwrap();
+    let mut ret = 0.0;
+    loop {
+        if controlled {
+            pd(env, &mut action);
+        }
+        let out = env.step(&action, &mut obs);
+        let per: f64 = env.agent_outcomes().iter().map(|o| o.reward).sum();
+        assert!((per - out.reward).abs() < 1e-9);
+        assert!(obs.iter().all(|v| (-1.0..=1.0).contains(v)));
+        ret += out.reward;
+        if out.done() {
+            return (ret, env.episode_info());
+        }
+    }
+}
+
+#[test]
+fn a_pd_law_holds_the_formation_in_every_case_and_scenario() {
+    for scenario in [
+        FormationScenario::Case1,
+        FormationScenario::Case2,
+        FormationScenario::Case3,
+        FormationScenario::Scenario1,
+        FormationScenario::Scenario2,
+    ] {
+        let mut env = FormationEnv::new(FormationTaskConfig { scenario, ..Default::default() }, 0).unwrap();
+        for seed in 0..3 {
+            let (ret, info) = fly(&mut env, seed, true);
+            assert_eq!(info.success, Some(true), "{scenario:?} seed {seed}: {info:?}");
+            assert!(info.metrics[5] < 30.0, "{scenario:?}: formed at {}", info.metrics[5]);
+            let (ret0, info0) = fly(&mut env, seed, false);
+            assert!(ret > ret0, "{scenario:?}: {ret} vs uncontrolled {ret0} ({info0:?})");
+        }
+    }
+}
+
+#[test]
+fn the_curriculum_moves_through_the_cases() {
+    let cfg = FormationTaskConfig { episodes_per_case: 2, episode_s: 0.5, ..Default::default() };
+    let mut env = FormationEnv::new(cfg, 0).unwrap();
+    let mut obs = vec![0.0f32; OBS_DIM * FOLLOWERS];
+    let mut seen = Vec::new();
+    for _ in 0..7 {
+        env.reset(None, &ResetOptions::default(), &mut obs).unwrap();
+        seen.push(env.case());
+    }
+    use FormationScenario::*;
+    assert_eq!(seen, vec![Case1, Case1, Case2, Case2, Case3, Case3, Case3]);
+}
+
+#[test]
+fn straying_cuts_the_episode_for_the_straying_follower() {
+    let mut env = FormationEnv::new(FormationTaskConfig::default(), 0).unwrap();
+    let mut obs = vec![0.0f32; OBS_DIM * FOLLOWERS];
+    env.reset(Some(1), &ResetOptions::default(), &mut obs).unwrap();
+    let mut action = vec![0.0f32; ACT_DIM * FOLLOWERS];
+    action[0] = -1.0; // follower 1 brakes hard and falls behind
+    for _ in 0..1000 {
+        let out = env.step(&action, &mut obs);
+        if out.done() {
+            assert!(out.terminated, "{out:?}");
+            assert!(env.agent_outcomes()[0].terminated);
+            assert!(env.agent_outcomes()[0].reward <= -100.0);
+            assert_eq!(env.episode_info().success, Some(false));
+            return;
+        }
+    }
+    panic!("the braking follower never strayed");
+}
+
+#[test]
+fn exact_reset_and_checkpoint_round_trip() {
+    let mut env =
+        FormationEnv::new(FormationTaskConfig { scenario: FormationScenario::Case2, ..Default::default() }, 0).unwrap();
+    let mut obs = vec![0.0f32; OBS_DIM * FOLLOWERS];
+    let st: Vec<f64> = (0..24).map(|k| if k % 6 == 3 { 15.0 } else { k as f64 * 0.1 }).collect();
+    env.reset(Some(3), &ResetOptions { state: Some(st.clone()) }, &mut obs).unwrap();
+    assert_eq!(env.state(), st);
+    let action = vec![0.3f32; ACT_DIM * FOLLOWERS];
+    for _ in 0..10 {
+        env.step(&action, &mut obs);
+    }
+    let mut back: FormationEnv = postcard::from_bytes(&postcard::to_allocvec(&env).unwrap()).unwrap();
+    let (mut o1, mut o2) = (obs.clone(), obs.clone());
+    for _ in 0..20 {
+        let a = env.step(&action, &mut o1);
+        let b = back.step(&action, &mut o2);
+        assert_eq!(a.reward.to_bits(), b.reward.to_bits());
+    }
+    assert_eq!(o1, o2);
+    let e = env.reset(None, &ResetOptions { state: Some(vec![0.0; 5]) }, &mut obs).unwrap_err().to_string();
+    assert!(e.contains("24 finite values"), "{e}");
+}
