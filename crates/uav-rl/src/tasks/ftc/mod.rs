@@ -16,7 +16,7 @@
 //!   error.
 //! - **Episodes**: 1,000 steps of 0.05 s (50 s), truncated, never terminated: the thesis
 //!   cuts episodes at a fixed length so that errors do not accumulate (5.3.1). References
-//!   are drawn per episode ([`reference`]); faults start at 10 s ([`faults`]), healthy for the
+//!   are drawn per episode ([`reference`](mod@reference)); faults start at 10 s ([`faults`]), healthy for the
 //!   first `healthy_episodes` episodes of a training run and drawn afterwards (the thesis's
 //!   two trainings, 5.3.1, as the two phases of one run).
 //!
@@ -38,6 +38,9 @@ pub mod reference;
 pub mod reward;
 pub mod robust;
 
+mod info;
+mod plant;
+
 use nalgebra::{SVector, Vector2};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -45,10 +48,8 @@ use serde::{Deserialize, Serialize};
 use uav_dynamics::control::ftc_pid::{FtcPid, FtcReference};
 use uav_dynamics::control::pid::{Pid, PidConfig};
 use uav_dynamics::frames::wrap_pi;
-use uav_dynamics::models::actuator::Fault;
 use uav_dynamics::models::fixed_wing_linear::{
-    FixedWingLat, FixedWingLinear, FixedWingLon, LAT_TRIM_SPEED_M_S, LON_TRIM_SPEED_M_S, lat_sideslip_rad,
-    lon_altitude_m, lon_climb_rate_m_s,
+    LAT_TRIM_SPEED_M_S, LON_TRIM_SPEED_M_S, lat_sideslip_rad, lon_altitude_m, lon_climb_rate_m_s,
 };
 
 pub use config::FtcConfig;
@@ -62,6 +63,9 @@ use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape, ned_to_enu};
 use observation::{LatObservation, LonObservation};
 use reward::RewardTerms;
 use robust::{RobustTerms, eta_bound};
+
+pub use info::{LAT_INFO, LAT_METRICS, LON_INFO, LON_METRICS};
+use plant::Plant;
 
 /// Which of the two agents.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -79,224 +83,6 @@ impl Axis {
             Axis::Lon => "ftc-lon",
             Axis::Lat => "ftc-lat",
         }
-    }
-}
-
-/// Names of the lon task's [`Env::info`] scalars.
-pub const LON_INFO: [&str; 23] = [
-    "time_s",
-    "h_ref_m",
-    "h_m",
-    "error_h_m",
-    "climb_rate_m_s",
-    "theta_rad",
-    "q_rad_s",
-    "du_m_s",
-    "elevator_cmd_rad",
-    "elevator_rad",
-    "throttle",
-    "omega_h",
-    "eta_e",
-    "reward_error",
-    "reward_eta",
-    "reward_rate",
-    "reward_penalty",
-    "reward_bonus",
-    "reward",
-    "fault_kind",
-    "fault_active",
-    "north_m",
-    "up_m",
-];
-
-/// Names of the lat task's [`Env::info`] scalars.
-pub const LAT_INFO: [&str; 29] = [
-    "time_s",
-    "psi_ref_rad",
-    "phi_ref_rad",
-    "psi_rad",
-    "phi_rad",
-    "error_psi_rad",
-    "error_phi_rad",
-    "p_rad_s",
-    "r_rad_s",
-    "beta_rad",
-    "aileron_cmd_rad",
-    "aileron_rad",
-    "rudder_cmd_rad",
-    "rudder_rad",
-    "omega_psi",
-    "omega_phi",
-    "eta_r",
-    "eta_a",
-    "reward_error",
-    "reward_eta",
-    "reward_rate",
-    "reward_penalty",
-    "reward_bonus",
-    "reward",
-    "fault_kind",
-    "fault_active",
-    "north_m",
-    "east_m",
-    "v_m_s",
-];
-
-/// The episode metrics of the lon task.
-pub const LON_METRICS: [&str; 5] = ["rmse_h_m", "max_error_h_m", "rmse_late_h_m", "recovery_time_h_s", "recovered_h"];
-/// The episode metrics of the lat task.
-pub const LAT_METRICS: [&str; 10] = [
-    "rmse_psi_deg",
-    "max_error_psi_deg",
-    "rmse_late_psi_deg",
-    "recovery_time_psi_s",
-    "recovered_psi",
-    "rmse_phi_deg",
-    "max_error_phi_deg",
-    "rmse_late_phi_deg",
-    "recovery_time_phi_s",
-    "recovered_phi",
-];
-
-/// One of the two models.
-#[derive(Debug, Clone, PartialEq)]
-enum Model {
-    Lon(FixedWingLon),
-    Lat(FixedWingLat),
-}
-
-/// The model with its episode's faults and every command applied since the reset. It is
-/// serialised as those (not as the actuators' internal state, which the dynamics keep
-/// private) and rebuilt by replaying the commands, which the exact discretisation repeats
-/// bit for bit.
-#[derive(Debug, Clone, PartialEq)]
-struct Plant {
-    model: Model,
-    axis: Axis,
-    lon: uav_dynamics::models::fixed_wing_linear::FixedWingLonConfig,
-    lat: uav_dynamics::models::fixed_wing_linear::FixedWingLatConfig,
-    initial: SVector<f64, 5>,
-    faults: Vec<(String, Fault)>,
-    commands: Vec<[f64; 2]>,
-}
-
-/// A fault as the checkpoint stores it: actuator, kind code, value, start (the dynamics'
-/// internally tagged enum needs a self-describing format).
-type FaultRecord = (String, u8, f64, f64);
-
-fn fault_record((name, f): &(String, Fault)) -> FaultRecord {
-    use uav_dynamics::models::actuator::FaultKind as K;
-    let (code, v) = match f.kind {
-        K::LossOfEffectiveness { effectiveness } => (0, effectiveness),
-        K::Stuck { position } => (1, position),
-        K::HardOver { toward_max } => (2, f64::from(u8::from(toward_max))),
-        K::Floating { time_constant_s } => (3, time_constant_s),
-    };
-    (name.clone(), code, v, f.start_s)
-}
-
-fn fault_of((name, code, v, start_s): &FaultRecord) -> (String, Fault) {
-    use uav_dynamics::models::actuator::FaultKind as K;
-    let kind = match code {
-        0 => K::LossOfEffectiveness { effectiveness: *v },
-        1 => K::Stuck { position: *v },
-        2 => K::HardOver { toward_max: *v > 0.0 },
-        _ => K::Floating { time_constant_s: *v },
-    };
-    (name.clone(), Fault { kind, start_s: *start_s })
-}
-
-#[derive(Serialize, Deserialize)]
-struct PlantRecord {
-    axis: Axis,
-    lon: uav_dynamics::models::fixed_wing_linear::FixedWingLonConfig,
-    lat: uav_dynamics::models::fixed_wing_linear::FixedWingLatConfig,
-    initial: [f64; 5],
-    faults: Vec<FaultRecord>,
-    commands: Vec<[f64; 2]>,
-}
-
-impl Serialize for Plant {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        PlantRecord {
-            axis: self.axis,
-            lon: self.lon,
-            lat: self.lat,
-            initial: self.initial.into(),
-            faults: self.faults.iter().map(fault_record).collect(),
-            commands: self.commands.clone(),
-        }
-        .serialize(s)
-    }
-}
-
-impl<'de> Deserialize<'de> for Plant {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        let r = PlantRecord::deserialize(d)?;
-        let mut p = Plant::new(r.axis, r.lon, r.lat).map_err(serde::de::Error::custom)?;
-        let faults: Vec<(String, Fault)> = r.faults.iter().map(fault_of).collect();
-        p.reset(&faults, SVector::from(r.initial)).map_err(serde::de::Error::custom)?;
-        for c in &r.commands {
-            p.step(Vector2::new(c[0], c[1]));
-        }
-        Ok(p)
-    }
-}
-
-impl Plant {
-    fn new(
-        axis: Axis,
-        lon: uav_dynamics::models::fixed_wing_linear::FixedWingLonConfig,
-        lat: uav_dynamics::models::fixed_wing_linear::FixedWingLatConfig,
-    ) -> Result<Self> {
-        let model = match axis {
-            Axis::Lon => Model::Lon(FixedWingLon::new(lon)?),
-            Axis::Lat => Model::Lat(FixedWingLat::new(lat)?),
-        };
-        Ok(Self { model, axis, lon, lat, initial: SVector::zeros(), faults: Vec::new(), commands: Vec::new() })
-    }
-
-    fn linear(&self) -> &FixedWingLinear {
-        match &self.model {
-            Model::Lon(m) => m,
-            Model::Lat(m) => m,
-        }
-    }
-
-    fn linear_mut(&mut self) -> &mut FixedWingLinear {
-        match &mut self.model {
-            Model::Lon(m) => m,
-            Model::Lat(m) => m,
-        }
-    }
-
-    /// Back to `x0` at time zero with the faults of this model's actuators among `faults`.
-    fn reset(&mut self, faults: &[(String, Fault)], x0: SVector<f64, 5>) -> Result<()> {
-        let m = self.linear_mut();
-        m.clear_faults();
-        let mut mine = Vec::new();
-        for (name, fault) in faults {
-            if m.actuators().index(name).is_ok() {
-                m.inject_fault(name, *fault)?;
-                mine.push((name.clone(), *fault));
-            }
-        }
-        m.reset();
-        m.set_state(x0);
-        self.faults = mine;
-        self.initial = x0;
-        self.commands.clear();
-        Ok(())
-    }
-
-    fn step(&mut self, u: Vector2<f64>) {
-        self.commands.push([u[0], u[1]]);
-        self.linear_mut().step(&u);
-    }
-
-    fn fault_active(&self) -> bool {
-        let a = self.linear().actuators();
-        (0..2).any(|i| a.actuator(i).fault_active())
     }
 }
 
@@ -595,71 +381,6 @@ impl FtcEnv {
             }
             .write(&c.observation, robust, eb, c.robust.eta_a_bound(), obs),
         }
-    }
-
-    fn update_info(&mut self) {
-        let x = *self.model_state();
-        let applied = *self.plant.linear().applied();
-        let e = self.errors();
-        let m = self.measured();
-        let r = &self.reference;
-        let rt = &self.robust_terms;
-        let t = &self.terms;
-        let fault = [self.fault.code(), f64::from(u8::from(self.plant.fault_active()))];
-        let rewards = [t.error, t.eta, t.rate, t.penalty, t.bonus, t.total()];
-        let values: Vec<f64> = match self.axis {
-            Axis::Lon => [
-                self.time_s(),
-                r.altitude_m,
-                m[0],
-                e[0],
-                lon_climb_rate_m_s(&x),
-                x[3],
-                x[2],
-                x[0],
-                self.command[0],
-                applied[0],
-                applied[1],
-                rt.omega_a,
-                rt.eta_a,
-            ]
-            .into_iter()
-            .chain(rewards)
-            .chain(fault)
-            .chain([self.north_m, m[0]])
-            .collect(),
-            Axis::Lat => [
-                self.time_s(),
-                r.psi_rad,
-                r.phi_rad,
-                m[0],
-                m[1],
-                e[0],
-                e[1],
-                x[1],
-                x[2],
-                lat_sideslip_rad(&x),
-                self.command[0],
-                applied[0],
-                self.command[1],
-                applied[1],
-                rt.omega_a,
-                rt.omega_b,
-                rt.eta_a,
-                rt.eta_b,
-            ]
-            .into_iter()
-            .chain(rewards)
-            .chain(fault)
-            .chain([self.north_m, self.east_m, x[0]])
-            .collect(),
-        };
-        let names: &[&'static str] = match self.axis {
-            Axis::Lon => &LON_INFO,
-            Axis::Lat => &LAT_INFO,
-        };
-        self.info.clear();
-        self.info.extend(names.iter().copied().zip(values));
     }
 
     /// The figures of the episode so far: `[h]` for lon, `[ψ, φ]` (deg) for lat.
