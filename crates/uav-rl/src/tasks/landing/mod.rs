@@ -45,6 +45,9 @@ pub mod expert;
 pub mod real;
 pub mod reward;
 
+mod outcome;
+mod snapshot;
+
 use std::collections::VecDeque;
 use std::f64::consts::TAU;
 
@@ -52,7 +55,6 @@ use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use serde::{Deserialize, Serialize};
 use uav_dynamics::control::quadrotor_cascade::QuadrotorCascade;
 use uav_dynamics::models::platform::{MovingPlatform, PlatformConfig, PlatformMotion};
 use uav_dynamics::models::quadrotor::{Contact, Quadrotor, QuadrotorInputs, QuadrotorState};
@@ -66,61 +68,8 @@ pub use reward::{RewardConfig, RewardTerms, StepEvent};
 use crate::env::{Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
 use crate::error::{Result, RlError};
 use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape, ned_to_enu};
-
-/// The class of a landing trial (Fig. 4.27).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum LandingClass {
-    /// On the deck, within the centre threshold.
-    Centre,
-    /// On the deck, beyond the centre threshold.
-    Platform,
-    /// Anything else.
-    Failure,
-}
-
-impl LandingClass {
-    /// The code `episode_info` reports in its `landing_class` metric.
-    pub fn code(self) -> f64 {
-        match self {
-            Self::Centre => 0.0,
-            Self::Platform => 1.0,
-            Self::Failure => 2.0,
-        }
-    }
-
-    /// The class of a `landing_class` metric value.
-    pub fn from_code(code: f64) -> Self {
-        if code == 0.0 {
-            Self::Centre
-        } else if code == 1.0 {
-            Self::Platform
-        } else {
-            Self::Failure
-        }
-    }
-}
-
-/// Classifies a touchdown: over the deck or not, its horizontal distance from the deck
-/// centre (m) and its sink rate relative to the deck (m/s, positive down).
-pub fn classify(c: &LandingConfig, over_deck: bool, horizontal_m: f64, sink_m_s: f64) -> LandingClass {
-    if !over_deck || sink_m_s > c.crash_speed_m_s {
-        LandingClass::Failure
-    } else if horizontal_m < c.centre_threshold_m {
-        LandingClass::Centre
-    } else {
-        LandingClass::Platform
-    }
-}
-
-/// How an episode ended.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Outcome {
-    class: LandingClass,
-    horizontal_m: f64,
-    sink_m_s: f64,
-    time_s: f64,
-}
+use outcome::Outcome;
+pub use outcome::{LandingClass, classify};
 
 /// Names of [`Landing::info`]'s scalars (positions and accelerations in the x-east,
 /// y-north, z-up frame).
@@ -442,19 +391,6 @@ impl Landing {
         let centre = Vector3::new(c.platform.center_m[0], c.platform.center_m[1], 0.0);
         (self.state.position - centre).xy().norm() > c.arena_radius_m || self.state.altitude_m() > c.ceiling_m
     }
-
-    fn replay_from(config: LandingConfig, snap: Snapshot) -> Result<Self> {
-        let mut env = Landing::new(config, 0)?;
-        env.rng = snap.start_rng;
-        if snap.started {
-            let mut obs = [0.0f32; 9];
-            env.reset(None, &ResetOptions { state: snap.start_state }, &mut obs)?;
-            for a in &snap.actions {
-                env.step(a, &mut obs);
-            }
-        }
-        Ok(env)
-    }
 }
 
 impl Env for Landing {
@@ -649,39 +585,6 @@ impl Env for Landing {
     fn physical_action_bounds(&self) -> (Vec<f32>, Vec<f32>) {
         let b = self.config.accel_bounds().map(|v| v as f32);
         (b.iter().map(|v| -v).collect(), b.to_vec())
-    }
-}
-
-/// What a checkpoint stores of the environment: its config, the generator as it was at the
-/// episode's reset and the actions since. Loading rebuilds the models and replays the
-/// episode, which reproduces every state (controller integrals, gusts, sensor noise) bit
-/// for bit, since the simulation is deterministic.
-#[derive(Serialize, Deserialize)]
-struct Snapshot {
-    started: bool,
-    start_rng: ChaCha8Rng,
-    start_state: Option<Vec<f64>>,
-    actions: Vec<[f32; 3]>,
-}
-
-impl Serialize for Landing {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        // The current generator is a function of the start one and the actions (replay
-        // redraws the same numbers), so it is not stored separately.
-        let snap = Snapshot {
-            started: self.started,
-            start_rng: if self.started { self.start_rng.clone() } else { self.rng.clone() },
-            start_state: self.start_state.clone(),
-            actions: self.actions.clone(),
-        };
-        (&self.config, snap).serialize(s)
-    }
-}
-
-impl<'de> Deserialize<'de> for Landing {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        let (config, snap): (LandingConfig, Snapshot) = Deserialize::deserialize(d)?;
-        Landing::replay_from(config, snap).map_err(serde::de::Error::custom)
     }
 }
 
