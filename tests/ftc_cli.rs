@@ -2,7 +2,7 @@
 //! `uav eval RUN_DIR --fault ...` and `uav reproduce fig-5.3`, run as processes at a tiny
 //! budget (episodes of 15 s, two of them per agent).
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

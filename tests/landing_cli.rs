@@ -2,7 +2,7 @@
 //! `uav eval --platform/--model/--trials`, `uav train --resume` and `uav reproduce
 //! fig-4.28`, run as processes at a tiny budget.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

@@ -7,7 +7,7 @@
 //! sets up and exports). Without one, the reader checks are skipped with a message,
 //! unless `UAV_REQUIRE_READERS=1` (as `scripts/test-all` sets), which makes them required.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

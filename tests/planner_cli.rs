@@ -1,6 +1,6 @@
 //! End to end: the chapter-3 planners from the command line.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 

@@ -1,6 +1,6 @@
 //! End to end: the `uav sim` command, run as a process, for every model.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 

@@ -1,7 +1,7 @@
 //! End to end: `uav sweep` trains a grid times seeds in parallel, every run byte-identical
 //! to the sequential `uav train` with the same settings, and resumes what was cut off.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

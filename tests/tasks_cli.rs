@@ -1,7 +1,7 @@
 //! End to end: the thesis's path-following and formation tasks through `uav train`,
 //! `uav eval`, `uav train --resume` and `uav reproduce`, run as processes.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

@@ -1,6 +1,6 @@
 //! End to end: `uav train`, `uav train --resume` and `uav eval`, run as processes.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

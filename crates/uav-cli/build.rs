@@ -1,6 +1,7 @@
 //! Finds the end-to-end tests: every `*.rs` file in the workspace's `tests/` folder becomes a
 //! module of the one test target `e2e` (`tests/e2e.rs` of this package includes the list
-//! written here), so a new test file runs without being declared anywhere.
+//! written here), so a new test file runs without being declared anywhere; every folder
+//! with a `mod.rs` (`common/`) is a module the tests share (`use crate::common;`).
 
 use std::path::PathBuf;
 
@@ -14,7 +15,17 @@ fn main() {
         .filter(|p| p.extension().is_some_and(|x| x == "rs"))
         .collect();
     files.sort();
+    let mut shared: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("tests/ can be read")
+        .filter_map(|e| e.ok().map(|e| e.path().join("mod.rs")))
+        .filter(|p| p.is_file())
+        .collect();
+    shared.sort();
     let mut out = String::new();
+    for m in &shared {
+        let name = m.parent().and_then(|p| p.file_name()).and_then(|s| s.to_str()).expect("folder names are UTF-8");
+        out.push_str(&format!("#[path = {:?}]\nmod {name};\n", m.display().to_string()));
+    }
     for f in &files {
         let stem = f.file_stem().and_then(|s| s.to_str()).expect("test file names are UTF-8");
         out.push_str(&format!("#[path = {:?}]\nmod {stem};\n", f.display().to_string()));

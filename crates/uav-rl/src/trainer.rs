@@ -12,9 +12,10 @@ use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::agent::{Agent, UpdateStats};
+use crate::agent::Agent;
 use crate::env::{Env, EpisodeInfo, ResetOptions, Space};
 use crate::error::{Result, RlError};
+use crate::learner::{Exploration, Learner, UpdateStats};
 use crate::noise::{Noise, NoiseConfig};
 use crate::replay::{Batch, Memory, MemoryConfig};
 
@@ -227,6 +228,17 @@ pub fn agent_dims(env: &impl Env) -> Result<(usize, usize, usize)> {
     Ok((obs / k, act / k, k))
 }
 
+/// One agent's observation and action spaces in `env`: the whole spaces, or the first
+/// agent's part of them when agents share a policy (what a learner is built for).
+pub fn agent_spaces(env: &impl Env) -> Result<(Space, Space)> {
+    let (obs_dim, act_dim, _) = agent_dims(env)?;
+    let first = |space: Space, dim: usize| match space {
+        Space::Box { low, high } => Space::Box { low: low[..dim].to_vec(), high: high[..dim].to_vec() },
+        discrete @ Space::Discrete { .. } => discrete,
+    };
+    Ok((first(env.observation_space(), obs_dim), first(env.action_space(), act_dim)))
+}
+
 impl<E: Env + Clone> TrainState<E> {
     /// A fresh run: the environment is reset with `seed`, the loop's generator is seeded
     /// from `seed` on a separate stream.
@@ -241,13 +253,7 @@ impl<E: Env + Clone> TrainState<E> {
                 accepted: format!("uniform (a {} update reports no TD errors)", agent.name()),
             });
         }
-        if matches!(agent, Agent::Dqn(_)) != matches!(env.action_space(), Space::Discrete { .. }) {
-            return Err(RlError::InvalidConfig {
-                key: "algo".into(),
-                value: agent.name().into(),
-                accepted: "dqn for a discrete action space, an actor-critic learner for a continuous one".into(),
-            });
-        }
+        crate::algo::check_action_space(agent.name(), agent.discrete_actions(), &env.action_space())?;
         let mut obs = vec![0.0; env.observation_space().dim()];
         env.reset(Some(seed), &ResetOptions::default(), &mut obs)?;
         Ok(Self {
@@ -339,17 +345,16 @@ pub fn train<E: Env + Clone>(
                 Space::Discrete { n } => action.iter_mut().for_each(|a| *a = state.rng.random_range(0..*n) as f32),
                 Space::Box { .. } => action.iter_mut().for_each(|a| *a = state.rng.random_range(-1.0..=1.0)),
             }
-        } else if k == 1 {
-            state.agent.explore(&state.obs, &mut action, &mut state.noise, &mut state.rng);
         } else {
-            // One deterministic action per agent, then the joint noise process over all rows.
+            // Each agent's row from the shared policy; added noise is one process over all
+            // rows of the joint action.
             let (agent, rng) = (&mut state.agent, &mut state.rng);
-            if matches!(agent, Agent::Dqn(_) | Agent::Sac(_)) {
-                let mut unused = Noise::new(NoiseConfig::Gaussian { sigma: 0.0 }, ad);
-                act_rows(k, &state.obs, &mut action, |o, a| agent.explore(o, a, &mut unused, rng));
-            } else {
-                act_rows(k, &state.obs, &mut action, |o, a| agent.act(o, a));
-                state.noise.perturb(&mut action, rng);
+            match agent.exploration() {
+                Exploration::Sampled => act_rows(k, &state.obs, &mut action, |o, a| agent.explore(o, a, rng)),
+                Exploration::AddedNoise => {
+                    act_rows(k, &state.obs, &mut action, |o, a| agent.act(o, a));
+                    state.noise.perturb(&mut action, rng);
+                }
             }
         }
         let out = state.env.step(&action, &mut next_obs);

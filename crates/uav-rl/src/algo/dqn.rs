@@ -11,9 +11,14 @@
 //! `target_update_interval` updates by `tau`: `tau = 1` is DQN's periodic hard copy.
 
 use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape};
+use super::config::{check_hidden, check_lr, check_unit, invalid};
+use crate::error::Result;
+use crate::learner::{Exploration, Learner, UpdateStats};
+use crate::nn::{Activation, Adam, AdamConfig, Mlp, Tape, sizes};
+use crate::policy::PolicyHead;
 use crate::replay::Batch;
 
 /// The regression loss on the TD error.
@@ -73,6 +78,23 @@ impl Default for DqnConfig {
 }
 
 impl DqnConfig {
+    /// Checks every value, naming the key (as `dqn.KEY`) when one is out of range.
+    pub fn validate(&self) -> Result<()> {
+        check_hidden("dqn.hidden".into(), &self.hidden)?;
+        check_lr("dqn.lr".into(), self.lr)?;
+        check_unit("dqn.gamma".into(), self.gamma)?;
+        check_unit("dqn.tau".into(), self.tau)?;
+        if self.target_update_interval == 0 {
+            return Err(invalid("dqn.target_update_interval", 0, "an integer >= 1"));
+        }
+        for (key, v) in [("dqn.epsilon_start", self.epsilon_start), ("dqn.epsilon_end", self.epsilon_end)] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(invalid(key, v, "a number in [0, 1]"));
+            }
+        }
+        Ok(())
+    }
+
     /// The exploration rate after `t` exploratory actions.
     pub fn epsilon(&self, t: u64) -> f32 {
         if t >= self.epsilon_decay_steps {
@@ -133,10 +155,7 @@ fn argmax(row: &[f32]) -> usize {
 impl Dqn {
     /// Initialises the network (the target starts as a copy) from `rng`.
     pub fn new(config: DqnConfig, obs_dim: usize, n_actions: usize, rng: &mut impl rand::Rng) -> Self {
-        let mut sizes = vec![obs_dim];
-        sizes.extend_from_slice(&config.hidden);
-        sizes.push(n_actions);
-        let q = Mlp::new(&sizes, Activation::Relu, Activation::Identity, rng);
+        let q = Mlp::new(&sizes(obs_dim, &config.hidden, n_actions), Activation::Relu, Activation::Identity, rng);
         Self {
             opt: Adam::new(AdamConfig { lr: config.lr, ..AdamConfig::default() }, q.params().len()),
             q_target: q.clone(),
@@ -232,6 +251,47 @@ impl Dqn {
         }
         let mean_abs_td = td_abs.iter().sum::<f32>() / n.max(1) as f32;
         DqnLosses { loss, mean_q: sum_q / n.max(1) as f32, mean_abs_td }
+    }
+}
+
+impl Learner for Dqn {
+    fn name(&self) -> &'static str {
+        "dqn"
+    }
+
+    fn discrete_actions(&self) -> bool {
+        true
+    }
+
+    fn act(&mut self, obs: &[f32], action: &mut [f32]) {
+        action[0] = self.greedy(obs) as f32;
+    }
+
+    /// Epsilon-greedy, on the learner's own schedule.
+    fn exploration(&self) -> Exploration {
+        Exploration::Sampled
+    }
+
+    fn explore(&mut self, obs: &[f32], action: &mut [f32], rng: &mut ChaCha8Rng) {
+        action[0] = Dqn::act(self, obs, rng) as f32;
+    }
+
+    fn update(&mut self, batch: &Batch, _rng: &mut ChaCha8Rng, td_abs: &mut Vec<f32>) -> UpdateStats {
+        let l = Dqn::update(self, batch, td_abs);
+        UpdateStats { critic_loss: l.loss, actor_loss: None }
+    }
+
+    fn reports_td(&self) -> bool {
+        true
+    }
+
+    /// The Q-network: the policy file's argmax head picks its largest output.
+    fn actor(&self) -> &Mlp {
+        &self.q
+    }
+
+    fn head(&self) -> PolicyHead {
+        PolicyHead::Argmax
     }
 }
 
