@@ -59,6 +59,35 @@ enum Command {
     /// Plot a metrics.csv column of several runs against the episode: runs that differ
     /// only by seed are one line (the mean) with a band (lowest to highest run).
     Plot(PlotArgs),
+    /// Export a run's policy for a flight controller or another runtime: dependency-free
+    /// C99, a no_std Rust module or an ONNX model, with test vectors.
+    ///
+    /// An ftc directory exports both agents, into OUT/lon and OUT/lat.
+    Export(ExportArgs),
+}
+
+#[derive(Debug, Args)]
+struct ExportArgs {
+    /// A run directory of `uav train` (policy.safetensors and policy.json), or an ftc
+    /// directory (lon/ and lat/).
+    #[arg(value_name = "RUN_DIR")]
+    run: PathBuf,
+    /// What to write.
+    #[arg(long, value_enum)]
+    format: ExportFormatArg,
+    /// The directory to write into (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ExportFormatArg {
+    /// NAME.h, NAME.c and NAME_test.c (C99, no libm, no heap).
+    C,
+    /// NAME.rs (no_std, no alloc) and NAME_test.rs.
+    Rust,
+    /// NAME.onnx (opset 13).
+    Onnx,
 }
 
 #[derive(Debug, Args)]
@@ -405,6 +434,42 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench_command(args),
         Command::View(args) => report(uav_cli::view::view(&args.target, args.print)),
         Command::Plot(args) => report(plot_command(args)),
+        Command::Export(args) => export_command(args),
+    }
+}
+
+fn export_command(args: ExportArgs) -> ExitCode {
+    use uav_rl::export::{ExportFormat, export_run};
+    let format = match args.format {
+        ExportFormatArg::C => ExportFormat::C,
+        ExportFormatArg::Rust => ExportFormat::Rust,
+        ExportFormatArg::Onnx => ExportFormat::Onnx,
+    };
+    match export_run(&args.run, format, &args.out) {
+        Ok(report) => {
+            for p in &report.policies {
+                println!(
+                    "{}: {} ({} -> {}, {} parameters; max |exported - host| {:.3e})",
+                    p.name,
+                    p.source.display(),
+                    p.obs_dim,
+                    p.action_dim,
+                    p.parameters,
+                    p.max_deviation
+                );
+                for f in &p.files {
+                    println!("  {}", f.display());
+                }
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            // Anything wrong with the input (a missing, corrupt or unexportable policy) is
+            // bad input; failing to write the output is a failure.
+            let bad_input = matches!(e, uav_rl::RlError::BadFile { .. } | uav_rl::RlError::InvalidConfig { .. });
+            ExitCode::from(if bad_input { 2 } else { 1 })
+        }
     }
 }
 

@@ -7,6 +7,7 @@ pub mod algo;
 pub mod checkpoint;
 pub mod env;
 pub mod error;
+pub mod export;
 pub mod nn;
 pub mod noise;
 pub mod policy;

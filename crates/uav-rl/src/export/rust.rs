@@ -1,0 +1,129 @@
+//! The Rust export: `NAME.rs`, a self-contained `#![no_std]`-ready module (no `std`, no
+//! `alloc`, no dependency) with the weights as `static` arrays and
+//! `pub fn act(obs: &[f32; OBS_DIM], action: &mut [f32; ACTION_DIM])`, the C export's API;
+//! and `NAME_test.rs`, the test vectors as `static` arrays.
+//!
+//! The module embeds `uav-infer`'s source ([`uav_infer::SOURCES`]) as its submodule
+//! `infer`, so it runs exactly the pass the exporter checked, with the
+//! [`uav_infer::Reproducible`] arithmetic: the same bits as the C export and the test
+//! vectors (Rust never fuses `a * b + c` on its own).
+
+use std::fmt::Write;
+use std::path::Path;
+
+use uav_infer::{Activation, Head, Sum};
+
+use super::c::{provenance, rows};
+use super::network::ExportNet;
+use super::vectors::TestVectors;
+
+/// A Rust `f32` literal that reads back as exactly `v`.
+fn rust_float(v: f32) -> String {
+    format!("{v:e}")
+}
+
+/// `(file name, contents)` of the two files for `name`.
+pub fn render(net: &ExportNet, vectors: &TestVectors, name: &str, source: &Path) -> Vec<(String, String)> {
+    vec![(format!("{name}.rs"), module(net, name, source)), (format!("{name}_test.rs"), tests(vectors, name, source))]
+}
+
+fn module(net: &ExportNet, name: &str, source: &Path) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "//! `{name}`: a trained uav policy as a self-contained `no_std` Rust module.");
+    s.push_str(&provenance(net, source, "//! "));
+    s.push_str(
+        "//!\n//! Add it with `mod NAME;` to a `#![no_std]` crate: it needs neither `std` nor `alloc` nor a\n//! dependency, and gives the same bits as the C export and the test vectors in `NAME_test.rs`.\n"
+            .replace("NAME", name)
+            .as_str(),
+    );
+    s.push_str("#![allow(dead_code, clippy::all)]\n\n");
+    let _ = writeln!(s, "/// Observation width.\npub const OBS_DIM: usize = {};", net.obs_dim());
+    let _ = writeln!(s, "/// Action width.\npub const ACTION_DIM: usize = {};", net.action_dim());
+    let _ = writeln!(
+        s,
+        "/// The widest layer (each of the pass's two stack buffers holds this many floats).\npub const WIDTH: usize = {};\n",
+        net.max_width()
+    );
+    for (i, l) in net.layers.iter().enumerate() {
+        let _ = writeln!(s, "static W{i}: [f32; {}] = [\n{}];", l.weight.len(), rows(&l.weight, 6, rust_float));
+        let _ = writeln!(s, "static B{i}: [f32; {}] = [\n{}];\n", l.bias.len(), rows(&l.bias, 6, rust_float));
+    }
+    let _ = writeln!(s, "static LOW: [f32; {}] = [\n{}];", net.action_low.len(), rows(&net.action_low, 6, rust_float));
+    let _ =
+        writeln!(s, "static HIGH: [f32; {}] = [\n{}];\n", net.action_high.len(), rows(&net.action_high, 6, rust_float));
+    let _ = writeln!(s, "static LAYERS: [infer::mlp::Dense<'static>; {}] = [", net.layers.len());
+    for (i, l) in net.layers.iter().enumerate() {
+        let act = match l.activation {
+            Activation::Relu => "Relu",
+            Activation::Tanh => "Tanh",
+            Activation::Identity => "Identity",
+        };
+        let sum = if l.sum == Sum::Chain { "Chain" } else { "Lanes" };
+        let _ = writeln!(
+            s,
+            "    infer::mlp::Dense {{ inputs: {}, outputs: {}, weight: &W{i}, bias: &B{i}, activation: infer::mlp::Activation::{act}, sum: infer::mlp::Sum::{sum} }},",
+            l.inputs, l.outputs
+        );
+    }
+    let head = match net.head {
+        Head::Deterministic => "Deterministic",
+        Head::SquashedGaussianMean => "SquashedGaussianMean",
+        Head::Argmax => "Argmax",
+    };
+    let _ = write!(
+        s,
+        r#"];
+
+/// The network, for callers that want `infer::mlp::Mlp`'s other passes.
+pub static NETWORK: infer::mlp::Mlp<'static> =
+    infer::mlp::Mlp {{ layers: &LAYERS, head: infer::mlp::Head::{head}, action_low: &LOW, action_high: &HIGH }};
+
+/// The action for one observation, in physical units (an index for a discrete policy).
+/// No allocation, no global mutable state; `2 * WIDTH` floats of stack.
+pub fn act(obs: &[f32; OBS_DIM], action: &mut [f32; ACTION_DIM]) {{
+    let mut scratch = [0.0f32; 2 * WIDTH];
+    // Every width is fixed by this file and was checked when it was exported, so the pass
+    // cannot fail; a failure would leave `action` as it was.
+    let _ = NETWORK.act_physical::<infer::mlp::Reproducible>(obs, &mut scratch, action);
+}}
+
+/// The forward pass (the `uav-infer` crate's source, embedded).
+pub mod infer {{
+"#
+    );
+    for (module, text) in uav_infer::SOURCES {
+        let _ = writeln!(s, "    pub mod {module} {{");
+        for line in text.lines() {
+            if line.is_empty() {
+                s.push('\n');
+            } else {
+                let _ = writeln!(s, "        {line}");
+            }
+        }
+        s.push_str("    }\n");
+    }
+    s.push_str("}\n");
+    s
+}
+
+fn tests(v: &TestVectors, name: &str, source: &Path) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "//! Test vectors for `{name}` (generated by `uav export` from {}): observations, the actions\n//! `act` must return for them bit for bit, and the host runtime's actions (largest\n//! difference {:e}).\n#![allow(dead_code, clippy::all)]\n",
+        source.display(),
+        v.max_deviation()
+    );
+    let n = v.len();
+    let block = |s: &mut String, what: &str, doc: &str, values: &[f32], width: usize| {
+        let _ = writeln!(s, "/// {doc}\npub static {what}: [[f32; {width}]; {n}] = [");
+        for row in values.chunks_exact(width) {
+            let _ = writeln!(s, "    [{}],", row.iter().map(|&x| rust_float(x)).collect::<Vec<_>>().join(", "));
+        }
+        s.push_str("];\n\n");
+    };
+    block(&mut s, "OBSERVATIONS", "The observations.", &v.observations, v.obs_dim);
+    block(&mut s, "ACTIONS", "What `act` returns for them, bit for bit.", &v.actions, v.action_dim);
+    block(&mut s, "HOST_ACTIONS", "The host runtime's actions.", &v.host_actions, v.action_dim);
+    s
+}
