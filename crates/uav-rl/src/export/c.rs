@@ -12,8 +12,9 @@
 //!
 //! Speed: a wide layer computes eight outputs at a time, each still its own chain in
 //! ascending input order, so the eight accumulators stay in registers and each input is
-//! loaded once per eight products (about 3.6 instructions per multiply-add on a
-//! Cortex-M4F, against 6.4 one output at a time).
+//! loaded once per eight products: about 3.8 instructions per multiply-add on a Cortex-M4F
+//! at `-O2` (3.1 at `-Os`), against 6.4 one output at a time. Two are the multiply and the
+//! add themselves, so this is near the floor for separately rounded arithmetic.
 
 use std::fmt::Write;
 use std::path::Path;
