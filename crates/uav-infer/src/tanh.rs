@@ -29,13 +29,7 @@ pub const LN2_LO: f32 = 1.428_606_8e-6;
 pub const INV_LN2: f32 = core::f32::consts::LOG2_E;
 
 /// The odd polynomial's coefficients, lowest degree first.
-pub const Q: [f32; 5] = [
-    -0.333_333_16,
-    0.133_325_86,
-    -0.053_852_31,
-    0.021_071_678,
-    -0.006_274_239,
-];
+pub const Q: [f32; 5] = [-0.333_333_16, 0.133_325_86, -0.053_852_31, 0.021_071_678, -0.006_274_239];
 
 /// `1 / n!` for `n = 0..8`: the Taylor polynomial of `e^s`.
 pub const EXP_TAYLOR: [f32; 8] = [1.0, 1.0, 0.5, 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0, 1.0 / 720.0, 1.0 / 5040.0];
