@@ -420,7 +420,7 @@ fn an_ftc_directory_exports_both_agents_and_they_link_together() {
 }
 
 #[test]
-fn every_format_writes_its_files_and_onnx_is_a_protobuf_model() {
+fn onnx_export_is_a_protobuf_model_holding_the_weights() {
     pin_portable();
     let (_, dir) = &runs()[0];
     let out = scratch("export_formats", "onnx");

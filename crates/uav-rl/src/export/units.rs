@@ -13,8 +13,8 @@ pub fn describe(task: &str) -> Option<(&'static str, &'static str)> {
             "DDPG: [ψ_d] yaw command relative to the segment in rad, in [-30°, 30°]; DQN: [index] of one of dqn_actions evenly spaced yaw commands in that range",
         ),
         "formation" => (
-            "4 followers x 12 values each, normalised to [-1, 1] (section 4.2)",
-            "4 followers x [a_x, a_y, a_z] in m/s², within ±max_accel_mps2",
+            "one follower's 12 values, each in [-1, 1] (eq. 4.40): offset to its slot / distance_scale_m, velocity relative to the slot / speed_scale_mps (both in the follower's heading frame), the slot's acceleration / 4 m/s², yaw and pitch relative to the leader's / π and π/2, B_flag (1 within match_radius_m); the four followers share the policy: call it once per follower",
+            "that follower's [a_x, a_y, a_z] in its heading frame, m/s², within ±max_accel_mps2 (4) (eq. 4.38)",
         ),
         "landing" => (
             "[x / position_scale_m, y / position_scale_m, z / (ceiling_m / 2) - 1, v_x, v_y, v_z (relative to the deck) / velocity_scale_m_s, e_x, e_y, e_z (UAV to deck centre) / error_scale_m], x east, y north, z up, each clipped to [-1, 1] (eq. 4.56; defaults 4 m, 3 m, 2 m/s, 3 m)",
