@@ -5,13 +5,19 @@
 //! A missing tool (`cc`, `arm-none-eabi-gcc`, `qemu-system-arm`, `rustc`) skips the check
 //! that needs it with a message, unless `UAV_REQUIRE_EMBEDDED=1`, when it fails the test.
 //!
-//! Tolerance against the host runtime: this process pins the portable kernels, so
-//! `Policy::act` rounds each multiply and add as the export does and sums in the same order
-//! (checked bit for bit by `uav_rl::export::check`); the one remaining difference is `tanh`,
-//! the host's from glibc, the export's libm-free (within 1.56 ulp). Where the network has
-//! no tanh (DQN) the actions must be identical; where tanh is the last operation (TD3's
-//! output, SAC's squashing) they may differ by a few ulp of 1 before scaling, so the bound
-//! is 8 ulp of 1 (`2^-20`) times the action's half-range.
+//! Tolerance against the host runtime: the tests pin the portable kernels where they can
+//! (before any kernel has run in this process), so `Policy::act` rounds each multiply and
+//! add as the export does and sums in the same order (checked bit for bit by
+//! `uav_rl::export::check`); the one remaining difference is `tanh`, the host's from glibc,
+//! the export's libm-free (within 1.56 ulp). Where the network has no tanh (DQN) the actions
+//! must be identical; where tanh is the last operation (TD3's output, SAC's squashing) they
+//! may differ by a few ulp of 1 before scaling, so the bound is 8 ulp of 1 (`2^-20`) times
+//! the action's half-range. The same bound holds against the portable kernels' arithmetic
+//! computed through `check::host_act`, whatever kernels this process runs. Where another
+//! test ran a kernel first and fused multiply-adds are in use, `Policy::act` rounds each
+//! multiply-add once and the bound against it is `1e-5` of the half-range (sums of a few
+//! hundred products below 10 in magnitude, rounded differently), with DQN's index allowed
+//! to differ on at most 1 % of the observations (near ties).
 
 mod common;
 
@@ -20,7 +26,7 @@ use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 
 use common::{fails_with, ok, scratch};
-use uav_rl::export::{ExportNet, check::same_bits};
+use uav_rl::export::{ExportNet, check, check::same_bits};
 use uav_rl::nn::kernels::Isa;
 use uav_rl::policy::Policy;
 
@@ -28,10 +34,10 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// Every test starts here, before any kernel runs in this process: the portable kernels
-/// leave tanh as the only difference from the export (see the module's documentation).
-fn pin_portable() {
-    Isa::Portable.pin().expect("every test pins the portable kernels before its first pass");
+/// Every test starts here, so that the portable kernels are pinned unless another test of
+/// this process ran a kernel first (see the module's documentation); whether they are.
+fn pin_portable() -> bool {
+    Isa::Portable.pin().is_ok()
 }
 
 /// The tiny runs, trained once per test binary: (name, run directory).
@@ -220,7 +226,7 @@ fn observations(net: &ExportNet, policy: &mut Policy) -> Vec<f32> {
 
 #[test]
 fn host_c_build_matches_the_rust_runtime_on_1000_observations() {
-    pin_portable();
+    let pinned = pin_portable();
     if !have("cc", "the host C build") {
         return;
     }
@@ -240,8 +246,10 @@ fn host_c_build_matches_the_rust_runtime_on_1000_observations() {
         assert_eq!(actions.len(), 1000 * net.action_dim(), "{label}");
         let n = net.action_dim();
         let mut host = vec![0.0; n];
+        let mut portable = vec![0.0; n];
         let mut reference = vec![0.0; n];
-        let (mut worst, mut identical) = (0.0f32, 0usize);
+        let (mut worst, mut identical, mut index_differs) = (0.0f32, 0usize, 0usize);
+        let argmax = policy.meta.head == uav_rl::policy::PolicyHead::Argmax;
         for (i, (o, c)) in obs.chunks_exact(net.obs_dim()).zip(actions.chunks_exact(n)).enumerate() {
             // Bit for bit: the C code is the exported pass.
             net.act_physical(o, &mut reference).unwrap();
@@ -253,28 +261,42 @@ fn host_c_build_matches_the_rust_runtime_on_1000_observations() {
                     reference[j]
                 );
             }
-            // Within the tolerance: the host runtime.
+            // Within the tolerance: the host runtime, and the portable kernels' arithmetic.
             policy.act_physical(o, &mut host);
+            check::host_act(&net, Isa::Portable, o, &mut portable).unwrap();
             for j in 0..n {
                 let (lo, hi) = (policy.meta.action_low[j], policy.meta.action_high[j]);
+                let half = 0.5 * (hi - lo);
+                let p = if argmax { portable[j] } else { lo + (portable[j] + 1.0) * half };
+                let tight = if argmax { 0.0 } else { 2f32.powi(-20) * half };
+                assert!((c[j] - p).abs() <= tight, "{label} obs {i} action {j}: C {} vs portable kernels {p}", c[j]);
                 let d = (c[j] - host[j]).abs();
-                let tol = if policy.meta.head == uav_rl::policy::PolicyHead::Argmax {
-                    0.0
+                if pinned {
+                    assert!(
+                        d <= tight,
+                        "{label} obs {i} action {j}: C {} vs Policy::act {} (tolerance {tight:e})",
+                        c[j],
+                        host[j]
+                    );
+                } else if argmax {
+                    index_differs += usize::from(d != 0.0);
                 } else {
-                    2f32.powi(-20) * 0.5 * (hi - lo)
-                };
-                assert!(
-                    d <= tol,
-                    "{label} obs {i} action {j}: C {} vs Policy::act {} (tolerance {tol:e})",
-                    c[j],
-                    host[j]
-                );
-                worst = worst.max(d / (0.5 * (hi - lo)).max(1.0));
+                    assert!(
+                        d <= 1e-5 * half,
+                        "{label} obs {i} action {j}: C {} vs Policy::act {} (FMA kernels)",
+                        c[j],
+                        host[j]
+                    );
+                }
+                worst = worst.max(d / half.max(1.0));
                 identical += usize::from(same_bits(c[j], host[j]));
             }
         }
+        assert!(index_differs <= 10, "{label}: {index_differs} of 1000 indices differ from Policy::act");
         eprintln!("{label}: {identical} of {} actions bit-identical to Policy::act, worst {worst:e}", 1000 * n);
-        assert!(identical > 900 * n, "{label}: tanh differs more often than a last-bit difference would");
+        if pinned {
+            assert!(identical > 900 * n, "{label}: tanh differs more often than a last-bit difference would");
+        }
     }
 }
 
