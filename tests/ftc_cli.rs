@@ -55,8 +55,11 @@ fn same_seed_same_policy_bytes_for_both_agents() {
         assert_ne!(pa, bytes(c.join(axis).join("policy.safetensors")), "{axis}");
         assert!(std::fs::read_to_string(a.join(axis).join("status.json")).unwrap().contains("complete"));
     }
-    let marker = std::fs::read_to_string(a.join("ftc.json")).unwrap();
-    assert!(marker.contains("\"robust_terms\":true"), "{marker}");
+    let kind: serde_json::Value = serde_json::from_slice(&bytes(a.join("run.json"))).unwrap();
+    assert_eq!(kind["kind"], "group");
+    assert_eq!(kind["members"], serde_json::json!([["lon", "ftc-lon"], ["lat", "ftc-lat"]]));
+    let config = std::fs::read_to_string(a.join("lat").join("config.toml")).unwrap();
+    assert!(config.contains("robust_terms = true"), "{config}");
 }
 
 #[test]
@@ -66,21 +69,28 @@ fn eval_prints_every_channel_for_sac_and_pid() {
     for fault in ["none", "loe", "rudder-stuck", "aileron:loe=0.5+rudder:stuck=2"] {
         let out = ok(&["eval", s(&dir), "--fault", fault, "--json"]);
         let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-        assert_eq!(v["fault"], fault);
-        let rows = v["rows"].as_array().unwrap();
-        assert_eq!(rows.len(), 6, "{out}");
-        for (i, r) in rows.iter().enumerate() {
-            assert_eq!(r["channel"], ["psi", "phi", "h"][i % 3]);
-            assert_eq!(r["controller"], if i < 3 { "sac" } else { "pid" });
-            for key in ["rmse", "max_error", "max_after_fault", "rmse_late", "recovery_s"] {
-                let x = r[key].as_f64().unwrap_or_else(|| panic!("{key} in {r}"));
-                assert!(x.is_finite() && x >= 0.0, "{key} {x}");
+        let members = v["members"].as_array().unwrap();
+        assert_eq!(members.len(), 2, "{out}");
+        for (m, (name, channels)) in members.iter().zip([("lon", &["h_m"][..]), ("lat", &["psi_deg", "phi_deg"][..])]) {
+            assert_eq!(m[0], name);
+            let e = &m[1];
+            assert_eq!(e["scenario"], fault);
+            assert_eq!(e["baselines"][0]["controller"], "pid", "{e}");
+            for who in [e, &e["baselines"][0]] {
+                for c in channels {
+                    for key in ["rmse", "max_error", "rmse_late", "recovery_time"] {
+                        let unit = if key == "recovery_time" { "s" } else { c.rsplit('_').next().unwrap() };
+                        let name = format!("{key}_{}_{unit}", c.split('_').next().unwrap());
+                        let x = who["metrics"].as_array().unwrap().iter().find(|x| x["name"] == name.as_str());
+                        let x = x.unwrap_or_else(|| panic!("{name} in {who}"))["mean"].as_f64().unwrap();
+                        assert!(x.is_finite() && x >= 0.0, "{name} {x}");
+                    }
+                }
             }
-            assert!(r["max_error"].as_f64().unwrap() >= r["max_after_fault"].as_f64().unwrap());
         }
     }
     let text = ok(&["eval", s(&dir), "--fault", "loe"]);
-    assert!(text.contains("recovery") && text.contains("psi") && text.contains("pid"), "{text}");
+    assert!(text.contains("recovery_time_psi_s") && text.contains("== lat") && text.contains("pid"), "{text}");
     // A sub-run is an ordinary run; its scenario is a fault.
     let text = ok(&["eval", s(&dir.join("lat")), "--scenario", "rudder-stuck", "--episodes", "1"]);
     assert!(text.contains("rmse_psi_deg"), "{text}");
@@ -110,8 +120,9 @@ fn bad_input_exits_2_with_a_clear_message() {
         &["train", "ftc", "--set", "ftc.faults.custom=[{actuator = \"flap\", kind = \"stuck\", value = 1.0}]"],
         &["ftc.faults.custom[0].actuator", "elevator, throttle, aileron, rudder"],
     );
-    // --fault on a run that is not a fault-tolerant controller.
-    fails_with(&["eval", s(&dir.join("lon")), "--fault", "loe"], &["ftc.json"]);
+    // One agent of the controller is evaluated alone, beside the PID's longitudinal loop.
+    let one = ok(&["eval", s(&dir.join("lon")), "--fault", "loe", "--no-log"]);
+    assert!(one.starts_with("policy:") && one.contains("pid:") && !one.contains("== lat"), "{one}");
     fails_with(&["reproduce", "fig-5.3", "--episodes", "0", "--out", s(&scratch("bad_repro"))], &["--episodes"]);
 }
 

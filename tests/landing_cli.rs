@@ -82,16 +82,20 @@ fn eval_prints_the_three_landing_classes() {
     let dir = scratch("eval");
     train(&dir, "bc", "1");
     let out = ok(&["eval", s(&dir), "--platform", "circle", "--trials", "4"]);
-    assert!(out.contains("4 trials (circle platform, sim model"), "{out}");
-    for needle in ["centre ", "platform ", "failure "] {
+    assert!(out.contains("over 4 episodes (seeds 0..4), scenario circle-sim"), "{out}");
+    for needle in ["centre ", "platform ", "failure ", "pid: "] {
         assert!(out.contains(needle), "{out}");
     }
     let json = ok(&["eval", s(&dir), "--platform", "shuttle", "--model", "real", "--trials", "3", "--json"]);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    let n = ["centre", "platform_landings", "failure"].iter().map(|k| v[k].as_u64().unwrap()).sum::<u64>();
-    assert_eq!(n, 3, "{json}");
-    assert_eq!(v["model"], "real");
-    assert_eq!(v["platform"], "shuttle");
+    let classes: Vec<(&str, u64)> =
+        v["outcomes"].as_array().unwrap().iter().map(|c| (c[0].as_str().unwrap(), c[1].as_u64().unwrap())).collect();
+    assert_eq!(classes.iter().map(|c| c.0).collect::<Vec<_>>(), ["centre", "platform", "failure"], "{json}");
+    assert_eq!(classes.iter().map(|c| c.1).sum::<u64>(), 3, "{json}");
+    assert_eq!(v["scenario"], "shuttle-real");
+    // The PID expert flew the same three trials.
+    assert_eq!(v["baselines"][0]["controller"], "pid");
+    assert_eq!(v["baselines"][0]["episodes"], 3);
 }
 
 #[test]
@@ -130,7 +134,7 @@ fn bad_input_exits_2_with_a_clear_message() {
         "--out",
         s(&p),
     ]);
-    fails_with(&["eval", s(&p), "--platform", "circle"], &["landing"]);
+    fails_with(&["eval", s(&p), "--platform", "circle"], &["--scenario", "pendulum has one scenario"]);
 }
 
 #[test]

@@ -99,8 +99,11 @@ fn path_following_runs_are_deterministic_and_evaluate_on_unseen_paths() {
         assert_eq!(v["scenario"], "curve");
         let rate = v["success_rate"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&rate));
-        let names: Vec<&str> = v["metrics"].as_array().unwrap().iter().map(|m| m[0].as_str().unwrap()).collect();
+        let names: Vec<&str> = v["metrics"].as_array().unwrap().iter().map(|m| m["name"].as_str().unwrap()).collect();
         assert_eq!(names, ["mean_cross_track_error_m", "max_cross_track_error_m", "missions_completed"]);
+        for m in v["metrics"].as_array().unwrap() {
+            assert!(m["mean"].as_f64().unwrap() <= m["worst"].as_f64().unwrap() + 1e-12, "{m}");
+        }
         let trace = std::fs::read_to_string(&trace).unwrap();
         assert!(trace.starts_with("step,cross_track_m,path_heading_rad"), "{}", &trace[..80.min(trace.len())]);
         assert!(trace.lines().count() > 50);
@@ -151,7 +154,7 @@ fn formation_trains_with_every_buffer_and_flies_the_scenarios() {
         let trace = dir.join(format!("{scenario}.csv"));
         let json = ok(&["eval", s(&dir), "--scenario", scenario, "--episodes", "1", "--trace", s(&trace), "--json"]);
         let v: serde_json::Value = serde_json::from_str(json.trim()).unwrap();
-        let names: Vec<&str> = v["metrics"].as_array().unwrap().iter().map(|m| m[0].as_str().unwrap()).collect();
+        let names: Vec<&str> = v["metrics"].as_array().unwrap().iter().map(|m| m["name"].as_str().unwrap()).collect();
         assert!(names.contains(&"time_to_formation_s") && names.contains(&"f4_steady_error_m"), "{names:?}");
         let trace = std::fs::read_to_string(&trace).unwrap();
         assert!(trace.lines().next().unwrap().contains("f1_err_m"));
@@ -165,11 +168,11 @@ fn bad_combinations_and_values_exit_2_naming_them() {
     fails_with(&["train", "path-following", "--algo", "td3", "--out", out], &["td3", "derb-ddpg, ddpg, dqn"]);
     fails_with(&["train", "path-following", "--algo", "ddpg", "--buffer", "derb", "--out", out], &["derb-ddpg"]);
     fails_with(&["train", "path-following", "--algo", "derb-ddpg", "--buffer", "per", "--out", out], &["derb"]);
-    fails_with(&["train", "formation", "--buffer", "derb", "--out", out], &["derb", "only path-following"]);
+    fails_with(&["train", "formation", "--buffer", "derb", "--out", out], &["--buffer", "derb", "mean_cross_track_error_m", "formation does not report"]);
     fails_with(&["train", "formation", "--buffer", "fifo", "--out", out], &["fifo", "uniform, per, derb, per-dcrb"]);
     fails_with(&["train", "formation", "--algo", "dqn", "--out", out], &["dqn", "td3, ddpg"]);
     fails_with(&["train", "pendulum", "--buffer", "derb", "--out", out], &["derb"]);
-    fails_with(&["train", "pendulum", "--algo", "sac", "--buffer", "per", "--out", out], &["SAC"]);
+    fails_with(&["train", "pendulum", "--algo", "sac", "--buffer", "per", "--out", out], &["--buffer", "per", "sac", "no TD errors"]);
     fails_with(
         &[
             "train",
@@ -219,7 +222,8 @@ fn reproductions_write_their_tables_and_plots() {
     // A second invocation reuses the complete runs.
     let again = common::uav(&["reproduce", "fig-4.4", "--seeds", "0", "--episodes", "3", "--out", s(&out)]);
     assert!(again.status.success());
-    assert!(String::from_utf8_lossy(&again.stderr).contains("complete run reused"));
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert_eq!(stderr.matches(": reused").count(), 3, "{stderr}");
 
     let out = scratch("table-4.1");
     let text = ok(&[

@@ -176,9 +176,11 @@ fn ctrl_c_stops_with_a_checkpoint_and_resume_finishes_identically() {
     }
     Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
     let out = child.wait_with_output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let status = std::fs::read_to_string(cut.join("status.json")).unwrap();
-    if status.contains("\"interrupted\"") {
+    // An interrupted training exits 130 (a signal that came after the last step, 0).
+    let interrupted = status.contains("\"interrupted\"");
+    assert_eq!(out.status.code(), Some(if interrupted { 130 } else { 0 }), "{}", String::from_utf8_lossy(&out.stderr));
+    if interrupted {
         assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"));
         ok(&["train", "--resume", cut.to_str().unwrap(), "--quiet"]);
     }

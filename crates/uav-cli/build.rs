@@ -8,7 +8,11 @@ use std::path::PathBuf;
 fn main() {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let dir = manifest.join("../../tests").canonicalize().expect("the workspace has a tests/ folder");
+    // The list names this checkout's files. Checkouts of the same workspace that share a
+    // build directory (each with its own target directory) share this script's output too,
+    // so the target directory is part of what makes it run again.
     println!("cargo:rerun-if-changed={}", dir.display());
+    println!("cargo:rerun-if-env-changed=CARGO_TARGET_DIR");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("tests/ can be read")
         .filter_map(|e| e.ok().map(|e| e.path()))

@@ -45,6 +45,7 @@ __all__ = [
     "ScenarioError",
     "StateError",
     "TaskInfo",
+    "Trainable",
     "UavEnv",
     "UavError",
     "VectorEnv",
@@ -56,6 +57,7 @@ __all__ = [
     "resume",
     "tasks",
     "train",
+    "trainables",
 ]
 
 
@@ -71,6 +73,21 @@ class TaskInfo(NamedTuple):
 def tasks() -> list[TaskInfo]:
     """Every task of the registry, in registry order."""
     return [TaskInfo(*t) for t in _uav.tasks()]
+
+
+class Trainable(NamedTuple):
+    """What :func:`train` accepts: a task, or a group of tasks trained side by side into
+    one run directory (``members`` names them; empty for a task)."""
+
+    name: str
+    algos: list[str]
+    tilt: bool
+    members: list[str]
+
+
+def trainables() -> list[Trainable]:
+    """Every name :func:`train` accepts, the registry's tasks then its groups."""
+    return [Trainable(*t) for t in _uav.trainables()]
 
 
 def _resolve(id_or_name: str) -> TaskInfo:

@@ -215,7 +215,7 @@ impl EnvCore {
     #[new]
     #[pyo3(signature = (task, config_json = "{}", seed = 0, action_scale = "physical"))]
     fn new(task: &str, config_json: &str, seed: u64, action_scale: &str) -> PyResult<Self> {
-        let spec = registry::spec(task).map_err(rl_err)?;
+        let spec = registry::info(task).map_err(rl_err)?;
         let env = registry::make(task, &parse_json(config_json)?, seed).map_err(rl_err)?;
         let (map, action_space) = ActionMap::for_env(env.as_ref(), action_scale)?;
         let obs_space = env.observation_space();
@@ -326,9 +326,26 @@ pub fn tasks(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     PyList::new(py, rows)
 }
 
+/// Everything `train` accepts as `(name, algorithms, trains_by_tilt, members)`: every
+/// task (no members), then every group of tasks trained together (its members' names).
+#[pyfunction]
+pub fn trainables(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
+    let mut rows: Vec<Bound<'_, PyTuple>> = Vec::new();
+    for t in TASKS {
+        rows.push((t.name, t.algos.to_vec(), t.tilt, Vec::<&str>::new()).into_pyobject(py)?);
+    }
+    for g in registry::GROUPS {
+        let members: Vec<&str> = g.members.iter().map(|(_, task)| *task).collect();
+        let algos = registry::info(members[0]).map_err(rl_err)?.algos.to_vec();
+        rows.push((g.name, algos, false, members).into_pyobject(py)?);
+    }
+    PyList::new(py, rows)
+}
+
 /// Adds the environment classes and functions to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<EnvCore>()?;
     m.add_function(wrap_pyfunction!(tasks, m)?)?;
+    m.add_function(wrap_pyfunction!(trainables, m)?)?;
     Ok(())
 }

@@ -15,9 +15,10 @@ use std::time::Duration;
 
 use pyo3::prelude::*;
 use uav_run::config::Overrides;
+use uav_run::eval::{self, EvalOptions};
 use uav_run::progress::{Progress, lines, silent};
-use uav_run::run::{self, Control, TrainOptions};
 use uav_run::stop::StopToken;
+use uav_run::train::{self, Control, TrainOptions};
 
 use crate::errors::{InternalError, run_err};
 use crate::json::json_to_py;
@@ -84,11 +85,11 @@ pub fn train_run<'py>(
     config_file: Option<PathBuf>,
     progress: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let overrides = Overrides { file: config_file, algo, preset, seed, steps, episodes, sets };
+    let overrides = Overrides { file: config_file, algo, preset, seed, steps, episodes, sets, flag_sets: Vec::new() };
     let stop = StopToken::new();
     let control = Control { progress: self::progress(progress), label: String::new(), stop: stop.clone() };
     let opts = TrainOptions { out, force, control };
-    let s = interruptible(py, &stop, || run::train_new(&task, &overrides, &opts))?.map_err(run_err)?;
+    let s = interruptible(py, &stop, || train::train(&task, &overrides, &opts))?.map_err(run_err)?;
     summary(py, &s)
 }
 
@@ -98,7 +99,7 @@ pub fn train_run<'py>(
 pub fn resume_run(py: Python<'_>, run_dir: PathBuf, progress: bool) -> PyResult<Bound<'_, PyAny>> {
     let stop = StopToken::new();
     let control = Control { progress: self::progress(progress), label: String::new(), stop: stop.clone() };
-    let s = interruptible(py, &stop, || run::resume(&run_dir, &control))?.map_err(run_err)?;
+    let s = interruptible(py, &stop, || train::resume(&run_dir, &control))?.map_err(run_err)?;
     summary(py, &s)
 }
 
@@ -106,7 +107,8 @@ pub fn resume_run(py: Python<'_>, run_dir: PathBuf, progress: bool) -> PyResult<
 #[pyfunction]
 #[pyo3(signature = (run_dir, episodes = 10, seed = 0))]
 pub fn eval_run(py: Python<'_>, run_dir: PathBuf, episodes: u32, seed: u64) -> PyResult<Bound<'_, PyAny>> {
-    let s = py.detach(|| run::eval(&run_dir, episodes, seed)).map_err(run_err)?;
+    let opts = EvalOptions { episodes: Some(episodes), seed, ..EvalOptions::default() };
+    let s = py.detach(|| eval::evaluate(&run_dir, &opts)).map_err(run_err)?;
     summary(py, &s)
 }
 

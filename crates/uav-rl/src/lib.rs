@@ -7,14 +7,17 @@ pub mod algo;
 pub mod checkpoint;
 pub mod env;
 pub mod error;
+pub mod eval;
 pub mod export;
 pub mod learner;
 pub mod nn;
 pub mod noise;
 pub mod policy;
 pub mod replay;
+pub mod task;
 pub mod tasks;
 pub mod telemetry;
+pub mod tilt;
 pub mod trainer;
 
 pub use env::{AgentOutcome, Env, EpisodeInfo, ResetOptions, Space, StepOutcome};

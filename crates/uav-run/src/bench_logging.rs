@@ -12,7 +12,7 @@ use std::time::Instant;
 use crate::error::Result;
 
 use crate::config::Overrides;
-use crate::run::{self, TrainOptions};
+use crate::train::{self, TrainOptions};
 
 /// One task's budget in the benchmark.
 #[derive(Debug, Clone, Copy)]
@@ -108,7 +108,7 @@ pub fn logging(
                 ..Overrides::default()
             };
             let t0 = Instant::now();
-            let summary = run::train_new(
+            let summary = train::train(
                 case.task,
                 &o,
                 &TrainOptions { out: Some(dir.clone()), force: true, control: Default::default() },

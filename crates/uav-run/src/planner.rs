@@ -7,8 +7,8 @@ use std::time::Instant;
 use crate::error::{Context, Result};
 use serde::Serialize;
 use uav_planner::{
-    PlannerError, PlannerKind, RandomScenarioConfig, RewardKind, Table33Row, TrainedPlanner, evaluate_with_baselines,
-    fly, make_planner, random_scenarios, scenario_from_spec, table_3_3, train,
+    PlannerError, PlannerKind, RandomScenarioConfig, RewardKind, TrainedPlanner, evaluate_with_baselines, fly,
+    make_planner, random_scenarios, scenario_from_spec, train,
 };
 
 use crate::error::RunError;
@@ -147,14 +147,6 @@ pub fn eval_planner(run_dir: &Path, count: usize, seed: u64) -> Result<serde_jso
     let trained = TrainedPlanner::load(run_dir).map_err(input)?;
     let scenarios = random_scenarios(count, seed, &RandomScenarioConfig::default());
     Ok(evaluate_with_baselines(&[&trained], &scenarios).to_json())
-}
-
-/// `uav reproduce table-3.3`: trains both planners, flies the three built-in scenarios and
-/// returns the rows beside the thesis's lengths.
-pub fn reproduce_table_3_3(episodes_per_phase: Option<u64>, seed: u64) -> Result<Vec<Table33Row>> {
-    let basic = train(RewardKind::Basic, episodes_per_phase, seed, &mut |_| {});
-    let pedestrian = train(RewardKind::Pedestrian, episodes_per_phase, seed, &mut |_| {});
-    table_3_3(&basic, &pedestrian).map_err(input)
 }
 
 /// Replays `result`'s flight of `scenario` through the sinks: `log.mcap`, `log.rrd` and

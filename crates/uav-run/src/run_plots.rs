@@ -32,7 +32,7 @@ fn points(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
 pub fn learning_curves(dir: &Path) -> Result<PathBuf> {
     let metrics = dir.join("metrics.csv");
     let names = header(&metrics)?;
-    let cols = crate::run::read_csv_columns(&metrics, &["episode", "return", "success"])?;
+    let cols = crate::rundir::read_csv_columns(&metrics, &["episode", "return", "success"])?;
     let (ep, ret, success) = (&cols[0], &cols[1], &cols[2]);
     let mut panels = vec![Panel {
         title: "training return".into(),
@@ -55,7 +55,7 @@ pub fn learning_curves(dir: &Path) -> Result<PathBuf> {
         });
     }
     if let Some(metric) = names.iter().find(|n| !FIXED_COLUMNS.contains(&n.as_str())) {
-        let m = &crate::run::read_csv_columns(&metrics, &[metric])?[0];
+        let m = &crate::rundir::read_csv_columns(&metrics, &[metric])?[0];
         panels.push(Panel {
             title: metric.clone(),
             x_label: "episode".into(),
@@ -72,7 +72,7 @@ pub fn learning_curves(dir: &Path) -> Result<PathBuf> {
         });
     }
     let evals = dir.join("evaluations.csv");
-    if let Ok(cols) = crate::run::read_csv_columns(&evals, &["step", "mean_return", "std_return"])
+    if let Ok(cols) = crate::rundir::read_csv_columns(&evals, &["step", "mean_return", "std_return"])
         && !cols[0].is_empty()
     {
         let lo: Vec<f64> = cols[1].iter().zip(&cols[2]).map(|(m, s)| m - s).collect();
@@ -180,7 +180,7 @@ fn group_key(dir: &Path) -> Result<(String, String)> {
     );
     let mut c = c;
     c.seed = 0;
-    Ok((crate::config::to_toml(&c), label))
+    Ok((c.to_toml(), label))
 }
 
 /// `uav plot`: one chart of `column` (of `metrics.csv`) against the episode for every
@@ -193,7 +193,7 @@ pub fn overlay(dirs: &[PathBuf], column: &str, window: usize, out: &Path) -> Res
     let mut groups: Vec<(String, String, Vec<Vec<f64>>)> = Vec::new();
     for d in dirs {
         let (key, label) = group_key(d)?;
-        let mut y = crate::run::read_csv_columns(&d.join("metrics.csv"), &[column])
+        let mut y = crate::rundir::read_csv_columns(&d.join("metrics.csv"), &[column])
             .map_err(|e| crate::error::RunError::usage(format!("{e:#} (use --column with one of its columns)")))?
             .remove(0);
         if column == "success" {

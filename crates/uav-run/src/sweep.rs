@@ -10,15 +10,16 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use crate::error::Result;
 use serde::Serialize;
 
-use crate::config::{self, Overrides};
+use crate::config::Overrides;
 use crate::error::RunError;
+use crate::grid::{self, Job};
 use crate::plot::{self, Panel, Series};
-use crate::run::{self, TrainOptions};
+use crate::rundir;
+use crate::train::{self, Control};
 
 /// What to sweep.
 #[derive(Debug, Clone)]
@@ -40,7 +41,7 @@ pub struct Options {
     /// Runs trained at once.
     pub jobs: usize,
     /// Progress (a counter per run and one of the runs) and stopping.
-    pub control: run::Control,
+    pub control: Control,
 }
 
 /// One run of the sweep.
@@ -125,7 +126,7 @@ fn last_eval(dir: &Path) -> Option<f64> {
 }
 
 fn recent_success(dir: &Path) -> Option<f64> {
-    let s = run::read_metric_columns(dir, &["success"]).ok()?.remove(0);
+    let s = rundir::read_metric_columns(dir, &["success"]).ok()?.remove(0);
     let tail: Vec<f64> = s.iter().rev().take(100).copied().filter(|v| !v.is_nan()).collect();
     (!tail.is_empty()).then(|| tail.iter().sum::<f64>() / tail.len() as f64)
 }
@@ -135,79 +136,48 @@ pub fn sweep(opts: &Options) -> Result<(Vec<RunRow>, Vec<PathBuf>)> {
     if opts.seeds.is_empty() {
         return Err(RunError::usage("--seeds: give at least one seed, e.g. --seeds 0..10"));
     }
+    train::Trainable::find(&opts.task)?;
     let axes = opts.axes.iter().map(|a| parse_axis(a)).collect::<Result<Vec<_>, _>>()?;
     let points = grid(&axes);
-    let jobs: Vec<(usize, u64)> = (0..points.len()).flat_map(|p| opts.seeds.iter().map(move |s| (p, *s))).collect();
-    let overrides = |p: usize, seed: u64| Overrides {
-        algo: opts.algo.clone(),
-        seed: Some(seed),
-        steps: opts.steps,
-        episodes: opts.episodes,
-        sets: points[p].clone(),
-        ..Overrides::default()
-    };
-    // Every config is resolved before any run starts, so a bad value fails at once.
-    let mut texts = Vec::new();
-    for &(p, seed) in &jobs {
-        texts.push(config::to_toml(&config::resolve(&opts.task, &overrides(p, seed))?));
-    }
-    std::fs::create_dir_all(&opts.out)
-        .map_err(|e| RunError::usage(format!("cannot create '{}': {e}", opts.out.display())))?;
-    let t0 = Instant::now();
-    let bars = crate::progress::Runs::new(&opts.control.progress, jobs.len());
+    let pairs: Vec<(usize, u64)> = (0..points.len()).flat_map(|p| opts.seeds.iter().map(move |s| (p, *s))).collect();
     let label = |p: usize, seed: u64| {
         let point = if points[p].is_empty() { "default".to_string() } else { points[p].join(" ") };
         format!("{point} seed {seed}")
     };
-    let results = crate::parallel::run(
-        &jobs,
-        opts.jobs,
-        |i, &(p, seed)| -> Result<(PathBuf, String, f64)> {
-            let dir = opts.out.join(format!("{}__seed{seed}", point_dir(&points[p])));
-            if run::is_complete_with(&dir, &texts[i]) {
-                return Ok((dir, "reused".into(), 0.0));
-            }
-            if opts.control.stop.is_stopped() {
-                return Ok((dir, "not started".into(), 0.0));
-            }
-            let same_config = std::fs::read_to_string(dir.join("config.toml")).is_ok_and(|t| t == texts[i]);
-            let s = if same_config && dir.join("checkpoints/latest").is_file() {
-                let s = run::resume(&dir, &opts.control.labelled(label(p, seed)))?;
-                (s, "resumed")
-            } else {
-                let o = overrides(p, seed);
-                let control = opts.control.labelled(label(p, seed));
-                (run::train_new(&opts.task, &o, &TrainOptions { out: Some(dir), force: true, control })?, "trained")
-            };
-            let outcome = if s.0.complete { s.1.to_string() } else { "interrupted".to_string() };
-            Ok((s.0.run_dir, outcome, s.0.wall_s))
-        },
-        |i, r| {
-            let (p, seed) = jobs[i];
-            let line = match r {
-                Ok((_, outcome, wall)) => format!(
-                    "[{:>6.0} s] {}: {outcome}{}",
-                    t0.elapsed().as_secs_f64(),
-                    label(p, seed),
-                    if *wall > 0.0 { format!(" in {wall:.1} s") } else { String::new() }
-                ),
-                Err(e) => format!("{}: failed: {e:#}", label(p, seed)),
-            };
-            bars.done(&line);
-        },
-    );
-    bars.finish();
+    let jobs: Vec<Job> = pairs
+        .iter()
+        .map(|&(p, seed)| Job {
+            label: label(p, seed),
+            dir: opts.out.join(format!("{}__seed{seed}", point_dir(&points[p]))),
+            name: opts.task.clone(),
+            overrides: Overrides {
+                algo: opts.algo.clone(),
+                seed: Some(seed),
+                steps: opts.steps,
+                episodes: opts.episodes,
+                sets: points[p].clone(),
+                ..Overrides::default()
+            },
+        })
+        .collect();
+    // The grid resolves every config before any run starts, so a bad value fails at once;
+    // this does it before the output folder is made, too.
+    for j in &jobs {
+        train::resolve_all(&j.name, &j.overrides)?;
+    }
+    std::fs::create_dir_all(&opts.out)
+        .map_err(|e| RunError::usage(format!("cannot create '{}': {e}", opts.out.display())))?;
+    let done = grid::run(&jobs, opts.jobs, &opts.control)?;
     let mut rows = Vec::new();
-    for (&(p, seed), r) in jobs.iter().zip(results) {
-        let (dir, outcome, wall_s) = r?;
+    for (&(p, seed), d) in pairs.iter().zip(done) {
         rows.push(RunRow {
             point: points[p].join(" "),
             seed,
-            final_mean_return: last_eval(&dir),
-            recent_success: recent_success(&dir),
-            run_dir: dir,
-            outcome,
-            wall_s,
+            final_mean_return: last_eval(&d.dir),
+            recent_success: recent_success(&d.dir),
+            outcome: d.outcome.name().to_string(),
+            wall_s: d.wall_s(),
+            run_dir: d.dir,
         });
     }
     let files = write_files(&opts.out, &rows)?;
@@ -249,7 +219,7 @@ fn write_files(out: &Path, rows: &[RunRow]) -> Result<Vec<PathBuf>> {
         let curves: Vec<Vec<f64>> = rows
             .iter()
             .filter(|r| r.point == point)
-            .filter_map(|r| run::read_metric_columns(&r.run_dir, &["return"]).ok())
+            .filter_map(|r| rundir::read_metric_columns(&r.run_dir, &["return"]).ok())
             .map(|c| plot::moving_average(&c[0], 10))
             .collect();
         let n = curves.iter().map(Vec::len).min().unwrap_or(0);

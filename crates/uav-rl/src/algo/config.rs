@@ -30,6 +30,38 @@ pub enum AlgoConfig {
 }
 
 impl AlgoConfig {
+    /// Whether the learner's updates report per-row TD errors (what prioritized replay and
+    /// DERB rank by). SAC's do not.
+    pub fn reports_td(&self) -> bool {
+        !matches!(self, AlgoConfig::Sac(_))
+    }
+
+    /// Writes the settings alone, without the tag: the body of the config section
+    /// [`AlgoConfig::section`] names.
+    pub fn serialize_settings<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            AlgoConfig::Ddpg(c) => c.serialize(s),
+            AlgoConfig::Td3(c) => c.serialize(s),
+            AlgoConfig::Sac(c) => c.serialize(s),
+            AlgoConfig::Dqn(c) => c.serialize(s),
+        }
+    }
+
+    /// Reads the body of config section `section` (`td3`) as that algorithm's settings.
+    pub fn deserialize_section<'de, D: serde::Deserializer<'de>>(
+        section: &str,
+        d: D,
+    ) -> std::result::Result<Self, D::Error> {
+        use serde::de::Error;
+        Ok(match section {
+            "ddpg" => AlgoConfig::Ddpg(DdpgConfig::deserialize(d)?),
+            "td3" => AlgoConfig::Td3(Td3Config::deserialize(d)?),
+            "sac" => AlgoConfig::Sac(SacConfig::deserialize(d)?),
+            "dqn" => AlgoConfig::Dqn(DqnConfig::deserialize(d)?),
+            other => return Err(D::Error::custom(format!("no algorithm has the section [{other}]"))),
+        })
+    }
+
     /// The config section the settings live in (`ddpg`, `td3`, `sac`, `dqn`).
     pub fn section(&self) -> &'static str {
         match self {

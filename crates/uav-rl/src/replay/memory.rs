@@ -49,6 +49,19 @@ fn default_derb_metric() -> String {
 }
 
 impl MemoryConfig {
+    /// Whether the buffer ranks transitions by the TD errors updates report.
+    pub fn wants_td(&self) -> bool {
+        !matches!(self, MemoryConfig::Uniform)
+    }
+
+    /// The episode metric the buffer mixes by (DERB's), if it uses one.
+    pub fn error_metric(&self) -> Option<&str> {
+        match self {
+            MemoryConfig::Derb { error_metric, .. } => Some(error_metric),
+            _ => None,
+        }
+    }
+
     /// The name the command line uses (`--buffer`).
     pub fn name(&self) -> &'static str {
         match self {

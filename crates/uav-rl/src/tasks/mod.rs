@@ -11,9 +11,14 @@ pub mod pendulum;
 pub mod registry;
 
 pub use cartpole::CartPole;
+pub use formation::task::FormationTask;
 pub use formation::{FormationEnv, FormationTaskConfig};
+pub use ftc::task::{FtcLatTask, FtcLonTask};
 pub use ftc::{FtcConfig, FtcEnv};
 pub use gridworld::{GridWorld, GridWorldConfig};
+pub use landing::task::LandingTask;
 pub use landing::{Landing, LandingConfig};
+pub use path_following::task::PathFollowingTask;
 pub use path_following::{PathFollowing, PathFollowingConfig};
 pub use pendulum::Pendulum;
+pub use pendulum::task::PendulumTask;

@@ -45,6 +45,7 @@
 
 pub mod config;
 mod leader;
+pub mod task;
 
 use std::f64::consts::PI;
 

@@ -37,6 +37,7 @@ pub mod observation;
 pub mod reference;
 pub mod reward;
 pub mod robust;
+pub mod task;
 
 mod info;
 mod plant;

@@ -44,6 +44,7 @@ pub mod config;
 pub mod expert;
 pub mod real;
 pub mod reward;
+pub mod task;
 
 mod outcome;
 mod snapshot;

@@ -42,6 +42,7 @@
 
 pub mod config;
 pub mod paths;
+pub mod task;
 
 use std::f64::consts::PI;
 

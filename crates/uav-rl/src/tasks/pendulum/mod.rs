@@ -16,6 +16,8 @@
 //! are bit-identical at every step; given float32 actions they agree to 1.2e-6.
 //! The agent's action in `[-1, 1]` is scaled to the torque range `[-2, 2]`.
 
+pub mod task;
+
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};

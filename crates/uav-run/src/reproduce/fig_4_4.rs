@@ -11,15 +11,24 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
-use crate::error::Result;
 use serde::Serialize;
 
-use crate::config::{self, Overrides};
-use crate::error::RunError;
+use super::{Figure, Options};
+use crate::config::Overrides;
+use crate::error::{Result, RunError};
+use crate::eval::{Baselines, EvalOptions};
+use crate::grid::{self, Job};
 use crate::plot::{self, Panel, Series};
-use crate::run::{self, EvalOptions, TrainOptions};
+use crate::rundir;
+
+/// `uav reproduce fig-4.4`.
+pub const FIGURE: Figure = Figure {
+    name: "fig-4.4",
+    summary: "DQN vs DDPG vs DERB-DDPG path following (Figs. 4.4-4.8), over seeds",
+    options: &["seeds", "episodes"],
+    run: |o| Ok(Box::new(reproduce(o)?)),
+};
 
 /// The algorithms compared, in the thesis's order.
 pub const ALGOS: [&str; 3] = ["dqn", "ddpg", "derb-ddpg"];
@@ -32,23 +41,6 @@ pub const THESIS_EPISODE_80: [Option<u64>; 3] = [None, Some(2_000), Some(1_500)]
 /// `HOLD_WINDOW` episodes succeeded at least 80% of the time. A window of 10 (the figure's
 /// smoothing) crosses 80% on a lucky streak long before the rate holds.
 pub const HOLD_WINDOW: usize = 100;
-
-/// What to run.
-#[derive(Debug, Clone)]
-pub struct Options {
-    /// Seeds per algorithm.
-    pub seeds: Vec<u64>,
-    /// Training episodes per run (the thesis's 2,000).
-    pub episodes: u64,
-    /// Where the runs, CSVs and PNGs go.
-    pub out: PathBuf,
-    /// Runs trained at once.
-    pub jobs: usize,
-    /// Evaluation episodes per policy and path.
-    pub eval_episodes: u32,
-    /// Progress (a counter per run and one of the runs) and stopping.
-    pub control: run::Control,
-}
 
 /// One training run's figures.
 #[derive(Debug, Clone, Serialize)]
@@ -83,14 +75,26 @@ pub struct RunFigures {
 /// The whole comparison.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
+    /// Training episodes per run.
+    pub episodes: u64,
     /// Every run.
     pub runs: Vec<RunFigures>,
     /// Files written.
     pub files: Vec<PathBuf>,
 }
 
+impl super::Report for Report {
+    fn text(&self) -> String {
+        format_report(self, self.episodes)
+    }
+
+    fn json(&self) -> serde_json::Value {
+        serde_json::to_value(self).unwrap_or_default()
+    }
+}
+
 fn read_metrics(dir: &Path) -> Result<Vec<(f64, f64, f64)>> {
-    let c = run::read_metric_columns(dir, &["success", "return", "mean_cross_track_error_m"])?;
+    let c = rundir::read_metric_columns(dir, &["success", "return", "mean_cross_track_error_m"])?;
     Ok((0..c[0].len()).map(|i| (c[0][i], c[1][i], c[2][i])).collect())
 }
 
@@ -100,93 +104,69 @@ pub(crate) fn first_reaching(success: &[f64], window: usize) -> Option<u64> {
 }
 
 /// Trains (or reuses) every run, evaluates the policies and writes the report files.
-pub fn reproduce_fig_4_4(opts: &Options) -> Result<Report> {
-    if opts.seeds.is_empty() {
-        return Err(RunError::usage("--seeds: give at least one seed, e.g. --seeds 0..5"));
-    }
-    if opts.episodes == 0 {
+pub fn reproduce(o: &Options) -> Result<Report> {
+    let seeds = super::seeds(o, 0..5)?;
+    let episodes = o.episodes.unwrap_or(2_000);
+    let eval_episodes = 10;
+    if episodes == 0 {
         return Err(RunError::usage("invalid value '0' for '--episodes' (accepted: an integer >= 1)"));
     }
-    std::fs::create_dir_all(opts.out.join("runs"))
-        .map_err(|e| RunError::usage(format!("cannot create '{}': {e}", opts.out.display())))?;
-    let jobs: Vec<(&str, u64)> = ALGOS.iter().flat_map(|a| opts.seeds.iter().map(move |s| (*a, *s))).collect();
-    let t0 = Instant::now();
-    let bars = crate::progress::Runs::new(&opts.control.progress, jobs.len());
-    let results = crate::parallel::run(
-        &jobs,
-        opts.jobs,
-        |_, &(algo, seed)| -> Result<(PathBuf, f64, u64)> {
-            let overrides = Overrides {
+    crate::error::create_dir_all(&o.out.join("runs")).map_err(RunError::as_usage)?;
+    let pairs: Vec<(&str, u64)> = ALGOS.iter().flat_map(|a| seeds.iter().map(move |s| (*a, *s))).collect();
+    let jobs: Vec<Job> = pairs
+        .iter()
+        .map(|&(algo, seed)| Job {
+            label: format!("{algo} seed {seed}"),
+            dir: o.out.join("runs").join(format!("{algo}__{seed}")),
+            name: "path-following".into(),
+            overrides: Overrides {
                 algo: Some(algo.into()),
                 seed: Some(seed),
-                episodes: Some(opts.episodes),
+                episodes: Some(episodes),
                 ..Overrides::default()
-            };
-            let dir = opts.out.join("runs").join(format!("{algo}__{seed}"));
-            let text = config::to_toml(&config::resolve("path-following", &overrides)?);
-            if run::is_complete_with(&dir, &text) {
-                return Ok((dir, 0.0, 0));
-            }
-            let control = opts.control.labelled(format!("{algo} seed {seed}"));
-            let s =
-                run::train_new("path-following", &overrides, &TrainOptions { out: Some(dir), force: true, control })?;
-            Ok((s.run_dir, s.wall_s, s.steps))
-        },
-        |i, r| {
-            let (algo, seed) = jobs[i];
-            let line = match r {
-                Ok((_, wall, steps)) if *wall > 0.0 => format!(
-                    "[{:>6.0} s] {algo} seed {seed}: {} episodes, {steps} steps in {wall:.1} s ({:.0} steps/s)",
-                    t0.elapsed().as_secs_f64(),
-                    opts.episodes,
-                    *steps as f64 / wall
-                ),
-                Ok(_) => format!("{algo} seed {seed}: complete run reused"),
-                Err(e) => format!("{algo} seed {seed}: failed: {e:#}"),
-            };
-            bars.done(&line);
-        },
-    );
-    bars.finish();
+            },
+        })
+        .collect();
+    let done = grid::run(&jobs, o.jobs, &o.control)?;
     let mut runs = Vec::new();
-    for ((algo, seed), r) in jobs.iter().zip(results) {
-        let (dir, wall_s, steps) = r?;
-        let episodes = read_metrics(&dir)?;
-        let success: Vec<f64> = episodes.iter().map(|e| e.0).collect();
-        let tail = &episodes[episodes.len().saturating_sub(200)..];
+    for (&(algo, seed), d) in pairs.iter().zip(done) {
+        let dir = d.dir.clone();
+        let episodes_rows = read_metrics(&dir)?;
+        let success: Vec<f64> = episodes_rows.iter().map(|e| e.0).collect();
+        let tail = &episodes_rows[episodes_rows.len().saturating_sub(200)..];
         let eval = |scenario: &str| -> Result<(f64, f64, f64)> {
-            let s = run::eval_with(
+            let s = crate::eval::evaluate_run(
                 &dir,
                 &EvalOptions {
-                    episodes: opts.eval_episodes,
+                    episodes: Some(eval_episodes),
                     seed: 2_000_000_000,
                     scenario: Some(scenario.into()),
+                    baselines: Baselines::None,
                     trace: Some(dir.join(format!("trace-{scenario}.csv"))),
                     ..EvalOptions::default()
                 },
             )?;
-            let m = |name: &str| s.metrics.iter().find(|(n, _, _)| n == name).map(|(_, mean, max)| (*mean, *max));
-            let (mean, _) = m("mean_cross_track_error_m").unwrap_or((f64::NAN, f64::NAN));
-            let (_, max) = m("max_cross_track_error_m").unwrap_or((f64::NAN, f64::NAN));
-            Ok((mean, max, s.success_rate.unwrap_or(f64::NAN)))
+            let mean = s.policy.metric("mean_cross_track_error_m").map(|m| m.mean).unwrap_or(f64::NAN);
+            let max = s.policy.metric("max_cross_track_error_m").map(|m| m.worst).unwrap_or(f64::NAN);
+            Ok((mean, max, s.policy.success_rate.unwrap_or(f64::NAN)))
         };
         runs.push(RunFigures {
             algo: algo.to_string(),
-            seed: *seed,
+            seed,
             episode_80: first_reaching(&success, HOLD_WINDOW),
             episode_80_w10: first_reaching(&success, 10),
             recent_success: tail.iter().map(|e| e.0).sum::<f64>() / tail.len().max(1) as f64,
             recent_cross_track_m: tail.iter().map(|e| e.2).sum::<f64>() / tail.len().max(1) as f64,
-            wall_s,
-            steps,
+            wall_s: d.wall_s(),
+            steps: d.steps(),
             curve: eval("curve")?,
             complex: eval("complex")?,
-            episodes,
+            episodes: episodes_rows,
             run_dir: dir,
         });
     }
-    let files = write_files(&opts.out, &runs)?;
-    Ok(Report { runs, files })
+    let files = write_files(&o.out, &runs)?;
+    Ok(Report { episodes, runs, files })
 }
 
 /// Mean, min and max across seeds of a per-episode quantity after a moving window of 10.
@@ -299,7 +279,7 @@ fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
 type Line = Vec<(f64, f64)>;
 
 fn read_trace(path: &Path) -> Result<(Line, Line)> {
-    let c = run::read_csv_columns(path, &["north_m", "east_m", "cross_track_m", "path_heading_rad"])?;
+    let c = rundir::read_csv_columns(path, &["north_m", "east_m", "cross_track_m", "path_heading_rad"])?;
     let (n, e, ct, hd) = (&c[0], &c[1], &c[2], &c[3]);
     let flown = e.iter().copied().zip(n.iter().copied()).collect();
     // The aircraft sits `ct` to the left of the path, whose left normal is (sin h, -cos h) in

@@ -8,15 +8,24 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
-use crate::error::Result;
 use serde::Serialize;
 
+use super::{Figure, Options};
 use crate::config::{self, Overrides};
-use crate::error::RunError;
+use crate::error::{Result, RunError};
+use crate::eval::{Baselines, EvalOptions};
+use crate::grid::{self, Job};
 use crate::plot::{self, Panel, Series};
-use crate::run::{self, EvalOptions, TrainOptions};
+use crate::rundir;
+
+/// `uav reproduce table-4.1`.
+pub const FIGURE: Figure = Figure {
+    name: "table-4.1",
+    summary: "formation: the curriculum, the buffer ablation, scenarios 1 and 2 (Tables 4.1-4.3)",
+    options: &["seeds", "episodes", "cases", "variants", "set"],
+    run: |o| Ok(Box::new(reproduce(o)?)),
+};
 
 /// The variants compared: (algorithm, buffer). The first is the thesis's method.
 pub const VARIANTS: [(&str, &str); 4] = [("td3", "per-dcrb"), ("td3", "per"), ("td3", "uniform"), ("ddpg", "uniform")];
@@ -34,28 +43,6 @@ pub const THESIS_TOTAL: [[f64; 10]; 3] = [
     [71.0, 73.8, 79.0, 83.4, 85.5, 87.4, 89.2, 90.3, 91.2, 91.6],
     [79.5, 83.0, 85.5, 87.9, 89.2, 90.5, 91.6, 92.1, 92.6, 93.1],
 ];
-
-/// What to run.
-#[derive(Debug, Clone)]
-pub struct Options {
-    /// Seeds per variant.
-    pub seeds: Vec<u64>,
-    /// Episodes of each curriculum case (the thesis's 2,000).
-    pub episodes_per_case: u64,
-    /// Curriculum cases to train, 1 to 3 (3: the thesis's whole curriculum; 1: case 1 only,
-    /// a cheaper ablation).
-    pub cases: u64,
-    /// The variants, as `algo:buffer` pairs from [`VARIANTS`].
-    pub variants: Vec<(String, String)>,
-    /// Where the runs, CSVs and PNGs go.
-    pub out: PathBuf,
-    /// Runs trained at once.
-    pub jobs: usize,
-    /// Progress (a counter per run and one of the runs) and stopping.
-    pub control: run::Control,
-    /// `--set` overrides applied to every run.
-    pub sets: Vec<String>,
-}
 
 /// One scenario flown by one policy.
 #[derive(Debug, Clone, Serialize)]
@@ -108,6 +95,16 @@ pub struct Report {
     pub files: Vec<PathBuf>,
 }
 
+impl super::Report for Report {
+    fn text(&self) -> String {
+        format_report(self)
+    }
+
+    fn json(&self) -> serde_json::Value {
+        serde_json::to_value(self).unwrap_or_default()
+    }
+}
+
 /// Parses `algo:buffer` pairs, accepting only [`VARIANTS`].
 pub fn parse_variants(text: &str) -> Result<Vec<(String, String)>, RunError> {
     text.split(',')
@@ -146,17 +143,18 @@ fn case_table(success: &[f64], per_case: u64, case: usize) -> Vec<(f64, f64)> {
 }
 
 fn scenario(dir: &Path, name: &str) -> Result<ScenarioFigures> {
-    let s = run::eval_with(
+    let s = crate::eval::evaluate_run(
         dir,
         &EvalOptions {
-            episodes: 1,
+            episodes: Some(1),
             seed: 0,
             scenario: Some(name.into()),
+            baselines: Baselines::None,
             trace: Some(dir.join(format!("trace-{name}.csv"))),
             ..EvalOptions::default()
         },
     )?;
-    let m = |n: &str| s.metrics.iter().find(|(k, _, _)| k == n).map(|(_, mean, _)| *mean).unwrap_or(f64::NAN);
+    let m = |n: &str| s.policy.metric(n).map(|m| m.mean).unwrap_or(f64::NAN);
     Ok(ScenarioFigures {
         time_to_formation_s: m("time_to_formation_s"),
         steady_error_m: [
@@ -166,94 +164,64 @@ fn scenario(dir: &Path, name: &str) -> Result<ScenarioFigures> {
             m("f4_steady_error_m"),
         ],
         mean_accel_mps2: m("mean_accel_mps2"),
-        success: s.success_rate == Some(1.0),
+        success: s.policy.success_rate == Some(1.0),
     })
 }
 
 /// Trains (or reuses) every run, flies both scenarios and writes the report files.
-pub fn reproduce_table_4_1(opts: &Options) -> Result<Report> {
-    if opts.seeds.is_empty() {
-        return Err(RunError::usage("--seeds: give at least one seed, e.g. --seeds 0..3"));
-    }
-    if opts.episodes_per_case < 200 {
+pub fn reproduce(o: &Options) -> Result<Report> {
+    let seeds = super::seeds(o, 0..3)?;
+    let episodes_per_case = o.episodes.unwrap_or(2_000);
+    let cases = o.cases.unwrap_or(3);
+    let variants = parse_variants(o.variants.as_deref().unwrap_or("td3:per-dcrb,td3:per,td3:uniform,ddpg:uniform"))?;
+    if episodes_per_case < 200 {
         return Err(RunError::usage(format!(
-            "invalid value '{}' for '--episodes' (accepted: an integer >= 200, the table's step)",
-            opts.episodes_per_case
+            "invalid value '{episodes_per_case}' for '--episodes' (accepted: an integer >= 200, the table's step)"
         )));
     }
-    if !(1..=3).contains(&opts.cases) {
-        return Err(RunError::usage(format!("invalid value '{}' for '--cases' (accepted: 1, 2 or 3)", opts.cases)));
+    if !(1..=3).contains(&cases) {
+        return Err(RunError::usage(format!("invalid value '{cases}' for '--cases' (accepted: 1, 2 or 3)")));
     }
-    std::fs::create_dir_all(opts.out.join("runs"))
-        .map_err(|e| RunError::usage(format!("cannot create '{}': {e}", opts.out.display())))?;
-    let jobs: Vec<(&str, &str, u64)> =
-        opts.variants.iter().flat_map(|(a, b)| opts.seeds.iter().map(move |s| (a.as_str(), b.as_str(), *s))).collect();
-    let overrides = |algo: &str, buffer: &str, seed: u64| -> Result<Overrides> {
-        let mut sets =
-            vec![config::buffer_set(buffer)?, format!("formation.episodes_per_case={}", opts.episodes_per_case)];
-        sets.extend(opts.sets.iter().cloned());
-        Ok(Overrides {
-            algo: Some(algo.into()),
-            seed: Some(seed),
-            episodes: Some(opts.cases * opts.episodes_per_case),
-            sets,
-            ..Overrides::default()
-        })
-    };
-    // Resolve every config first, so a bad --set fails before any training.
-    for &(a, b, s) in &jobs {
-        config::resolve("formation", &overrides(a, b, s)?)?;
+    crate::error::create_dir_all(&o.out.join("runs")).map_err(RunError::as_usage)?;
+    let triples: Vec<(&str, &str, u64)> =
+        variants.iter().flat_map(|(a, b)| seeds.iter().map(move |s| (a.as_str(), b.as_str(), *s))).collect();
+    let mut jobs = Vec::new();
+    for &(algo, buffer, seed) in &triples {
+        let mut sets = vec![config::buffer_set(buffer)?, format!("formation.episodes_per_case={episodes_per_case}")];
+        sets.extend(o.sets.iter().cloned());
+        jobs.push(Job {
+            label: format!("{algo} + {buffer} seed {seed}"),
+            dir: o.out.join("runs").join(format!("{algo}-{buffer}__{seed}")),
+            name: "formation".into(),
+            overrides: Overrides {
+                algo: Some(algo.into()),
+                seed: Some(seed),
+                episodes: Some(cases * episodes_per_case),
+                sets,
+                ..Overrides::default()
+            },
+        });
     }
-    let t0 = Instant::now();
-    let bars = crate::progress::Runs::new(&opts.control.progress, jobs.len());
-    let results = crate::parallel::run(
-        &jobs,
-        opts.jobs,
-        |_, &(algo, buffer, seed)| -> Result<(PathBuf, f64, u64)> {
-            let o = overrides(algo, buffer, seed)?;
-            let dir = opts.out.join("runs").join(format!("{algo}-{buffer}__{seed}"));
-            if run::is_complete_with(&dir, &config::to_toml(&config::resolve("formation", &o)?)) {
-                return Ok((dir, 0.0, 0));
-            }
-            let control = opts.control.labelled(format!("{algo}+{buffer} seed {seed}"));
-            let s = run::train_new("formation", &o, &TrainOptions { out: Some(dir), force: true, control })?;
-            Ok((s.run_dir, s.wall_s, s.steps))
-        },
-        |i, r| {
-            let (algo, buffer, seed) = jobs[i];
-            let line = match r {
-                Ok((_, wall, steps)) if *wall > 0.0 => format!(
-                    "[{:>6.0} s] {algo} + {buffer} seed {seed}: {} episodes, {steps} steps in {wall:.1} s ({:.0} steps/s)",
-                    t0.elapsed().as_secs_f64(),
-                    opts.cases * opts.episodes_per_case,
-                    *steps as f64 / wall
-                ),
-                Ok(_) => format!("{algo} + {buffer} seed {seed}: complete run reused"),
-                Err(e) => format!("{algo} + {buffer} seed {seed}: failed: {e:#}"),
-            };
-            bars.done(&line);
-        },
-    );
-    bars.finish();
+    let done = grid::run(&jobs, o.jobs, &o.control)?;
     let mut runs = Vec::new();
-    for (&(algo, buffer, seed), r) in jobs.iter().zip(results) {
-        let (dir, wall_s, steps) = r?;
-        let success = run::read_metric_columns(&dir, &["success"])?.remove(0);
+    for (&(algo, buffer, seed), d) in triples.iter().zip(done) {
+        let dir = d.dir.clone();
+        let success = rundir::read_metric_columns(&dir, &["success"])?.remove(0);
         runs.push(RunFigures {
             algo: algo.into(),
             buffer: buffer.into(),
             seed,
-            table: (0..3).map(|c| case_table(&success, opts.episodes_per_case, c)).collect(),
-            wall_s,
-            steps,
+            table: (0..3).map(|c| case_table(&success, episodes_per_case, c)).collect(),
+            wall_s: d.wall_s(),
+            steps: d.steps(),
             scenario_1: scenario(&dir, "scenario-1")?,
             scenario_2: scenario(&dir, "scenario-2")?,
             run_dir: dir,
             success,
         });
     }
-    let files = write_files(&opts.out, &runs)?;
-    Ok(Report { runs, episodes_per_case: opts.episodes_per_case, cases: opts.cases, files })
+    let files = write_files(&o.out, &runs)?;
+    Ok(Report { runs, episodes_per_case, cases, files })
 }
 
 fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
@@ -312,7 +280,7 @@ fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
                 names.extend([format!("f{f}_x_m"), format!("f{f}_y_m"), format!("f{f}_err_m")]);
             }
             let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-            let cols = run::read_csv_columns(&trace, &refs)?;
+            let cols = rundir::read_csv_columns(&trace, &refs)?;
             let get = |n: &str| names.iter().position(|k| k == n).map(|i| cols[i].clone()).unwrap_or_default();
             let mut top = Panel {
                 title: format!("{title}: top view, {} + {}", r.algo, r.buffer),

@@ -1,0 +1,136 @@
+//! The one grid runner behind the reproductions and sweeps: a list of trainings (a task
+//! or a group, its overrides, its directory) run in parallel, one per core by default.
+//!
+//! Every configuration is resolved before any training starts, so a bad value fails at
+//! once. A directory that already holds a complete training with exactly the same
+//! configuration is reused, one with a checkpoint of it is resumed, the rest train from
+//! the start. Each job trains with its own seeded generators, so its bytes do not depend on
+//! how many run beside it. The stop token stops the trainings in progress with checkpoints
+//! and starts no new ones.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::config::Overrides;
+use crate::error::Result;
+use crate::train::{self, Control, TrainOptions, TrainSummary};
+
+/// One training of the grid.
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// How progress lines name it (`td3 seed 3`).
+    pub label: String,
+    /// Its run directory.
+    pub dir: PathBuf,
+    /// The task or group (`uav train NAME`).
+    pub name: String,
+    /// Its overrides (`--algo`, `--seed`, `--set` ...).
+    pub overrides: Overrides,
+}
+
+/// What happened to a job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Trained from the start.
+    Trained,
+    /// Continued from its checkpoint.
+    Resumed,
+    /// Already complete: nothing was run.
+    Reused,
+    /// Stopped before the end (resumable).
+    Interrupted,
+    /// Not started: stopping was asked first.
+    NotStarted,
+}
+
+impl Outcome {
+    /// The word a report prints.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Trained => "trained",
+            Outcome::Resumed => "resumed",
+            Outcome::Reused => "reused",
+            Outcome::Interrupted => "interrupted",
+            Outcome::NotStarted => "not started",
+        }
+    }
+}
+
+/// A job's result.
+#[derive(Debug, Clone, Serialize)]
+pub struct Done {
+    /// The run directory.
+    pub dir: PathBuf,
+    /// What happened.
+    pub outcome: Outcome,
+    /// What the training reported, when one ran.
+    pub summary: Option<TrainSummary>,
+}
+
+impl Done {
+    /// Wall time of this invocation's training (s; 0 when nothing ran).
+    pub fn wall_s(&self) -> f64 {
+        self.summary.as_ref().map(|s| s.wall_s).unwrap_or(0.0)
+    }
+
+    /// Environment steps of this invocation's training.
+    pub fn steps(&self) -> u64 {
+        self.summary.as_ref().map(|s| s.steps).unwrap_or(0)
+    }
+}
+
+/// Runs every job on `threads` threads; returns the results in job order (the first error
+/// of any job, after every job has finished). A line per finished job goes to the
+/// progress display.
+pub fn run(jobs: &[Job], threads: usize, control: &Control) -> Result<Vec<Done>> {
+    for j in jobs {
+        train::resolve_all(&j.name, &j.overrides)?;
+    }
+    let t0 = Instant::now();
+    let runs = crate::progress::Runs::new(&control.progress, jobs.len());
+    let results = crate::parallel::run(
+        jobs,
+        threads,
+        |_, job| one(job, &control.labelled(job.label.clone())),
+        |i, r| {
+            let job = &jobs[i];
+            let line = match r {
+                Ok(d) if d.wall_s() > 0.0 => format!(
+                    "[{:>6.0} s] {}: {} {} steps in {:.1} s ({:.0} steps/s)",
+                    t0.elapsed().as_secs_f64(),
+                    job.label,
+                    d.outcome.name(),
+                    d.steps(),
+                    d.wall_s(),
+                    d.steps() as f64 / d.wall_s()
+                ),
+                Ok(d) => format!("{}: {}", job.label, d.outcome.name()),
+                Err(e) => format!("{}: failed: {e}", job.label),
+            };
+            runs.done(&line);
+        },
+    );
+    runs.finish();
+    results.into_iter().collect()
+}
+
+fn one(job: &Job, control: &Control) -> Result<Done> {
+    let dir = job.dir.clone();
+    if train::is_complete(&dir, &job.name, &job.overrides)? {
+        return Ok(Done { dir, outcome: Outcome::Reused, summary: None });
+    }
+    if control.stop.is_stopped() {
+        return Ok(Done { dir, outcome: Outcome::NotStarted, summary: None });
+    }
+    let (summary, outcome) = if train::is_resumable(&dir, &job.name, &job.overrides)? {
+        (train::resume(&dir, control)?, Outcome::Resumed)
+    } else {
+        let opts = TrainOptions { out: Some(dir.clone()), force: true, control: control.clone() };
+        (train::train(&job.name, &job.overrides, &opts)?, Outcome::Trained)
+    };
+    let outcome = if summary.complete { outcome } else { Outcome::Interrupted };
+    Ok(Done { dir, outcome, summary: Some(summary) })
+}

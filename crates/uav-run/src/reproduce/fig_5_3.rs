@@ -1,0 +1,319 @@
+//! `uav reproduce fig-5.3`: chapter 5's fault-tolerant controllers. SAC with and without the
+//! robust terms (eqs. 5.19-5.23) trained over several seeds (each a `uav train ftc` group:
+//! `lon/` and `lat/`), then flown with the tuned PID on the evaluation references under no
+//! fault, loss of effectiveness and a stuck rudder (Figs. 5.3-5.6), the tracking figures of
+//! every channel beside each other.
+
+use std::path::PathBuf;
+
+use serde::Serialize;
+use uav_rl::tasks::ftc::{ChannelFigures, FtcConfig};
+
+use super::{Figure, Options};
+use crate::config::{self, Overrides};
+use crate::error::{Result, RunError};
+use crate::eval::{Baselines, EvalOptions, Flown};
+use crate::grid::{self, Job};
+
+/// `uav reproduce fig-5.3`.
+pub const FIGURE: Figure = Figure {
+    name: "fig-5.3",
+    summary: "fault-tolerant control: SAC, SAC without robust terms and PID under no fault, LOE, rudder stuck (Figs. 5.3-5.6)",
+    options: &["seeds", "episodes", "set"],
+    run: |o| Ok(Box::new(reproduce(o)?)),
+};
+
+/// The compared SAC variants: name and whether the robust terms are on.
+pub const VARIANTS: [(&str, bool); 2] = [("sac", true), ("sac-no-robust", false)];
+/// The fault scenarios of Figs. 5.3–5.5.
+pub const SCENARIOS: [&str; 3] = ["none", "loe", "rudder-stuck"];
+
+/// One axis flown over an episode: time, references, measurements and applied surfaces per
+/// step, and its figures.
+#[derive(Debug, Clone, Default)]
+pub struct AxisFlight {
+    /// Time after each step (s).
+    pub t: Vec<f64>,
+    /// References: lon `[h^d, 0]` (m), lat `[ψ^d, φ^d]` (deg).
+    pub refs: Vec<[f64; 2]>,
+    /// Measurements in the same layout.
+    pub meas: Vec<[f64; 2]>,
+    /// Applied surfaces (deg): lon `[δe, throttle]`, lat `[δa, δr]`.
+    pub surfaces: Vec<[f64; 2]>,
+    /// Tracking errors as the environment computes them: lon `[E_h, 0]` (m), lat
+    /// `[E_ψ, E_φ]` (deg, `E_ψ` wrapped).
+    pub errors: Vec<[f64; 2]>,
+    /// The episode's figures per channel (lon `h`; lat `ψ`, `φ`).
+    pub figures: Vec<ChannelFigures>,
+}
+
+impl AxisFlight {
+    /// The flight of one axis from the steps an evaluation kept and its episode figures
+    /// (five per channel, in the order of the task's metrics).
+    fn of(lat: bool, flown: &Flown) -> Result<Self> {
+        let steps = flown.steps.as_ref().ok_or_else(|| RunError::failed("internal: the flight kept no steps"))?;
+        let c = |n: &str| steps.column(n);
+        let d = |n: &str| c(n).into_iter().map(f64::to_degrees).collect::<Vec<_>>();
+        let pairs = |a: Vec<f64>, b: Vec<f64>| a.into_iter().zip(b).map(|(x, y)| [x, y]).collect::<Vec<_>>();
+        let zeros = |n: usize| vec![0.0; n];
+        let t = c("time_s");
+        let n = t.len();
+        let (refs, meas, surfaces, errors) = if lat {
+            (
+                pairs(d("psi_ref_rad"), d("phi_ref_rad")),
+                pairs(d("psi_rad"), d("phi_rad")),
+                pairs(d("aileron_rad"), d("rudder_rad")),
+                pairs(d("error_psi_rad"), d("error_phi_rad")),
+            )
+        } else {
+            (
+                pairs(c("h_ref_m"), zeros(n)),
+                pairs(c("h_m"), zeros(n)),
+                pairs(d("elevator_rad"), c("throttle")),
+                pairs(c("error_h_m"), zeros(n)),
+            )
+        };
+        let metrics = &flown.episodes.first().ok_or_else(|| RunError::failed("internal: no episode"))?.info.metrics;
+        let figures = metrics
+            .chunks_exact(5)
+            .map(|f| ChannelFigures {
+                rmse: f[0],
+                max_error: f[1],
+                rmse_late: f[2],
+                recovery_s: f[3],
+                recovered: f[4] != 0.0,
+            })
+            .collect();
+        Ok(AxisFlight { t, refs, meas, surfaces, errors, figures })
+    }
+}
+
+/// One channel's figures for one controller.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChannelRow {
+    /// `psi`, `phi` or `h`.
+    pub channel: String,
+    /// `deg` or `m`.
+    pub unit: String,
+    /// `sac`, `sac-no-robust` or `pid`.
+    pub controller: String,
+    /// RMSE over the episode.
+    pub rmse: f64,
+    /// Largest error over the episode.
+    pub max_error: f64,
+    /// Largest error from the fault time to 10 s after it (the transient).
+    pub max_after_fault: f64,
+    /// RMSE from `late_after_s` after the fault time on (after the transient).
+    pub rmse_late: f64,
+    /// Recovery time (s) after the fault time, back within the band for good.
+    pub recovery_s: f64,
+    /// Whether the channel ended within its band.
+    pub recovered: bool,
+    /// The band (same unit).
+    pub band: f64,
+}
+
+/// Both axes of one controller under one scenario.
+#[derive(Debug, Clone)]
+pub struct Flight {
+    /// Who flew.
+    pub controller: String,
+    /// Longitudinal.
+    pub lon: AxisFlight,
+    /// Lateral.
+    pub lat: AxisFlight,
+}
+
+impl Flight {
+    /// The rows of `ψ`, `φ`, `h`.
+    pub fn rows(&self, cfg: &FtcConfig) -> Vec<ChannelRow> {
+        let fault = cfg.faults.time_s;
+        let transient = |a: &AxisFlight, i: usize| {
+            a.t.iter()
+                .zip(&a.errors)
+                .filter(|(t, _)| **t >= fault - 1e-9 && **t <= fault + 10.0 + 1e-9)
+                .map(|(_, e)| e[i].abs())
+                .fold(0.0, f64::max)
+        };
+        let row = |name: &str, unit: &str, a: &AxisFlight, i: usize, band: f64| {
+            let f = a.figures[i];
+            ChannelRow {
+                channel: name.into(),
+                unit: unit.into(),
+                controller: self.controller.clone(),
+                rmse: f.rmse,
+                max_error: f.max_error,
+                max_after_fault: transient(a, i),
+                rmse_late: f.rmse_late,
+                recovery_s: f.recovery_s,
+                recovered: f.recovered,
+                band,
+            }
+        };
+        vec![
+            row("psi", "deg", &self.lat, 0, cfg.recovery_band_angle_deg),
+            row("phi", "deg", &self.lat, 1, cfg.recovery_band_bank_deg),
+            row("h", "m", &self.lon, 0, cfg.recovery_band_altitude_m),
+        ]
+    }
+}
+
+/// One trained sub-run.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrainedRun {
+    /// Variant.
+    pub variant: String,
+    /// Seed.
+    pub seed: u64,
+    /// `lon` or `lat`.
+    pub axis: String,
+    /// Its directory.
+    pub run_dir: PathBuf,
+    /// Wall time of its training (s; 0 when a complete run was reused).
+    pub wall_s: f64,
+    /// Environment steps.
+    pub steps: u64,
+}
+
+/// One evaluation row.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScenarioRow {
+    /// The fault scenario.
+    pub scenario: String,
+    /// The seed of the trained controller (none for the PID).
+    pub seed: Option<u64>,
+    /// The figures.
+    #[serde(flatten)]
+    pub row: ChannelRow,
+}
+
+/// The whole reproduction.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Every trained sub-run.
+    pub runs: Vec<TrainedRun>,
+    /// Every controller, scenario and channel.
+    pub rows: Vec<ScenarioRow>,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+impl super::Report for Report {
+    fn text(&self) -> String {
+        super::fig_5_3_plots::format_report(self)
+    }
+
+    fn json(&self) -> serde_json::Value {
+        serde_json::to_value(self).unwrap_or_default()
+    }
+}
+
+/// Flies both agents of the ftc group `dir` on fault scenario `fault`, and, when
+/// `with_pid`, the PID on the same references; `label` names the agents' flight.
+fn fly(dir: &std::path::Path, fault: &str, label: &str, with_pid: bool) -> Result<Vec<Flight>> {
+    let opts = EvalOptions {
+        episodes: Some(1),
+        seed: 0,
+        scenario: Some(fault.into()),
+        baselines: if with_pid { Baselines::Named(vec!["pid".into()]) } else { Baselines::None },
+        no_log: true,
+        keep_steps: true,
+        ..EvalOptions::default()
+    };
+    let lon = crate::eval::fly_run(&dir.join("lon"), &opts)?.controllers;
+    let lat = crate::eval::fly_run(&dir.join("lat"), &opts)?.controllers;
+    lon.iter()
+        .zip(&lat)
+        .map(|(o, a)| {
+            let controller = if o.controller == "policy" { label.to_string() } else { o.controller.clone() };
+            Ok(Flight { controller, lon: AxisFlight::of(false, o)?, lat: AxisFlight::of(true, a)? })
+        })
+        .collect()
+}
+
+/// The `[ftc]` settings of an ftc group's longitudinal run with fault scenario `fault`.
+fn eval_config(dir: &std::path::Path, fault: &str) -> Result<FtcConfig> {
+    let c = config::load_resolved(&dir.join("lon").join("config.toml"))?;
+    let setup = c.setup::<uav_rl::tasks::FtcLonTask>()?;
+    Ok(uav_rl::tasks::ftc::task::with_fault(&setup.task, fault)?)
+}
+
+/// Trains (or reuses) every run, flies every controller under every scenario and writes the
+/// CSV, PNG and JSON files.
+pub fn reproduce(o: &Options) -> Result<Report> {
+    let seeds = super::seeds(o, 0..3)?;
+    if o.episodes == Some(0) {
+        return Err(RunError::usage("invalid value '0' for '--episodes' (accepted: an integer >= 1)"));
+    }
+    let mut jobs = Vec::new();
+    for &(variant, robust) in &VARIANTS {
+        for &seed in &seeds {
+            let mut sets = o.sets.clone();
+            sets.push(format!("ftc.robust_terms={robust}"));
+            if let Some(n) = o.episodes {
+                sets.push(format!("ftc.faults.healthy_episodes={}", n / 2));
+            }
+            jobs.push(Job {
+                label: format!("{variant} seed {seed}"),
+                dir: o.out.join("runs").join(format!("{variant}__{seed}")),
+                name: "ftc".into(),
+                overrides: Overrides {
+                    algo: Some("sac".into()),
+                    seed: Some(seed),
+                    episodes: o.episodes,
+                    sets,
+                    ..Overrides::default()
+                },
+            });
+        }
+    }
+    let done = grid::run(&jobs, o.jobs, &o.control)?;
+    let mut runs = Vec::new();
+    for (j, d) in jobs.iter().zip(&done) {
+        let (variant, seed) = (j.label.split(' ').next().unwrap_or_default(), j.overrides.seed.unwrap_or(0));
+        for axis in ["lon", "lat"] {
+            let part = d.summary.as_ref().and_then(|s| s.parts.iter().find(|(n, _)| n == axis)).map(|(_, s)| s);
+            runs.push(TrainedRun {
+                variant: variant.into(),
+                seed,
+                axis: axis.into(),
+                run_dir: d.dir.join(axis),
+                wall_s: part.map(|s| s.wall_s).unwrap_or(0.0),
+                steps: part.map(|s| s.steps).unwrap_or(0),
+            });
+        }
+    }
+    let mut rows = Vec::new();
+    let mut flights = Vec::new();
+    for scenario in SCENARIOS {
+        let first = o.out.join("runs").join(format!("sac__{}", seeds[0]));
+        let cfg = eval_config(&first, scenario)?;
+        let mut shown = Vec::new();
+        let mut pid = None;
+        for (variant, _) in VARIANTS {
+            for (k, &seed) in seeds.iter().enumerate() {
+                let dir = o.out.join("runs").join(format!("{variant}__{seed}"));
+                let with_pid = pid.is_none();
+                let mut f = fly(&dir, scenario, variant, with_pid)?;
+                if with_pid {
+                    pid = f.pop();
+                }
+                let f = f.remove(0);
+                rows.extend(f.rows(&cfg).into_iter().map(|row| ScenarioRow {
+                    scenario: scenario.into(),
+                    seed: Some(seed),
+                    row,
+                }));
+                if k == 0 {
+                    shown.push(f);
+                }
+            }
+        }
+        let pid = pid.ok_or_else(|| RunError::failed("internal: no PID flight"))?;
+        rows.extend(pid.rows(&cfg).into_iter().map(|row| ScenarioRow { scenario: scenario.into(), seed: None, row }));
+        shown.push(pid);
+        flights.push((scenario, shown));
+    }
+    let files = super::fig_5_3_plots::write_files(&o.out, &rows, &flights, &runs)?;
+    Ok(Report { runs, rows, files })
+}

@@ -1,0 +1,253 @@
+//! The files and the text of `uav reproduce fig-5.3`: the summary CSV, the tracking traces
+//! and figures of Figs. 5.3-5.6, the report beside the thesis's findings.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::fig_5_3::{ChannelRow, Flight, Report, SCENARIOS, ScenarioRow, TrainedRun};
+use crate::error::Result;
+use crate::plot::{self, Panel, Series};
+
+/// The rows as a table.
+pub fn format_rows(rows: &[ChannelRow]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:>7} {:>14} {:>9} {:>10} {:>14} {:>10} {:>18}",
+        "channel", "controller", "RMSE", "max error", "max 10 s after", "RMSE late", "recovery (band)"
+    );
+    for r in rows {
+        let rec = if r.recovered {
+            format!("{:.2} s ({} {})", r.recovery_s, r.band, r.unit)
+        } else {
+            format!("not recovered ({} {})", r.band, r.unit)
+        };
+        let _ = writeln!(
+            s,
+            "{:>7} {:>14} {:>5.2} {:<3} {:>6.2} {:<3} {:>10.2} {:<3} {:>6.2} {:<3} {:>18}",
+            r.channel,
+            r.controller,
+            r.rmse,
+            r.unit,
+            r.max_error,
+            r.unit,
+            r.max_after_fault,
+            r.unit,
+            r.rmse_late,
+            r.unit,
+            rec
+        );
+    }
+    s
+}
+
+const FIGS: [(&str, &str); 3] =
+    [("fig-5.3", "Fig. 5.3 no fault"), ("fig-5.4", "Fig. 5.4 LOE at 10 s"), ("fig-5.5", "Fig. 5.5 rudder stuck 5 deg")];
+
+fn series(label: &str, t: &[f64], v: impl Iterator<Item = f64>) -> Series {
+    Series { label: label.into(), points: t.iter().copied().zip(v).collect(), band: None }
+}
+
+fn tracking_panels(flights: &[Flight], with: &[&str], actuators: bool) -> Vec<Panel> {
+    let chan = [("psi (deg)", true, 0), ("phi (deg)", true, 1), ("h (m)", false, 0)];
+    let mut panels = Vec::new();
+    // The reference comes last so that each controller has the same colour in every panel.
+    for (name, lat, i) in chan {
+        let mut p = Panel { title: name.into(), x_label: "t (s)".into(), y_label: name.into(), ..Default::default() };
+        for f in flights.iter().filter(|f| with.contains(&f.controller.as_str())) {
+            let a = if lat { &f.lat } else { &f.lon };
+            p.series.push(series(&f.controller, &a.t, a.meas.iter().map(|m| m[i])));
+        }
+        if let Some(f) = flights.first() {
+            let a = if lat { &f.lat } else { &f.lon };
+            p.series.push(series("reference", &a.t, a.refs.iter().map(|r| r[i])));
+        }
+        panels.push(p);
+    }
+    if actuators {
+        for (name, lat, i) in [("elevator (deg)", false, 0), ("aileron (deg)", true, 0), ("rudder (deg)", true, 1)] {
+            let mut p = Panel {
+                title: format!("{name} applied"),
+                x_label: "t (s)".into(),
+                y_label: name.into(),
+                ..Default::default()
+            };
+            for f in flights.iter().filter(|f| with.contains(&f.controller.as_str())) {
+                let a = if lat { &f.lat } else { &f.lon };
+                p.series.push(series(&f.controller, &a.t, a.surfaces.iter().map(|s| s[i])));
+            }
+            panels.push(p);
+        }
+    }
+    panels
+}
+
+pub(super) fn write_files(
+    out: &Path,
+    rows: &[ScenarioRow],
+    flights: &[(&str, Vec<Flight>)],
+    runs: &[TrainedRun],
+) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    let mut csv = String::from(
+        "scenario,controller,seed,channel,unit,rmse,max_error,max_after_fault,rmse_late,recovery_s,recovered,band\n",
+    );
+    for r in rows {
+        let x = &r.row;
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.scenario,
+            x.controller,
+            r.seed.map(|s| s.to_string()).unwrap_or_default(),
+            x.channel,
+            x.unit,
+            x.rmse,
+            x.max_error,
+            x.max_after_fault,
+            x.rmse_late,
+            x.recovery_s,
+            u8::from(x.recovered),
+            x.band
+        );
+    }
+    let path = out.join("fig-5.3-summary.csv");
+    uav_rl::policy::write_atomic(&path, csv.as_bytes())?;
+    files.push(path);
+    for ((scenario, shown), (stem, title)) in flights.iter().zip(FIGS) {
+        // The trace of every shown controller, one row per step.
+        let mut t = String::from("t_s,psi_ref_deg,phi_ref_deg,h_ref_m");
+        for f in shown {
+            for c in ["psi_deg", "phi_deg", "h_m", "elevator_deg", "aileron_deg", "rudder_deg"] {
+                let _ = write!(t, ",{}_{c}", f.controller);
+            }
+        }
+        t.push('\n');
+        let n = shown.iter().map(|f| f.lon.t.len().min(f.lat.t.len())).min().unwrap_or(0);
+        for k in 0..n {
+            let f0 = &shown[0];
+            let _ = write!(t, "{},{},{},{}", f0.lat.t[k], f0.lat.refs[k][0], f0.lat.refs[k][1], f0.lon.refs[k][0]);
+            for f in shown {
+                let _ = write!(
+                    t,
+                    ",{},{},{},{},{},{}",
+                    f.lat.meas[k][0],
+                    f.lat.meas[k][1],
+                    f.lon.meas[k][0],
+                    f.lon.surfaces[k][0],
+                    f.lat.surfaces[k][0],
+                    f.lat.surfaces[k][1]
+                );
+            }
+            t.push('\n');
+        }
+        let path = out.join(format!("trace-{scenario}.csv"));
+        uav_rl::policy::write_atomic(&path, t.as_bytes())?;
+        files.push(path);
+        let mut panels = tracking_panels(shown, &["sac", "sac-no-robust", "pid"], true);
+        for p in &mut panels {
+            p.title = format!("{title}: {}", p.title);
+        }
+        let path = out.join(format!("{stem}.png"));
+        plot::write_png(&path, &panels, 3, 1800, 1000)?;
+        files.push(path);
+        if *scenario == "loe" {
+            let mut panels = tracking_panels(shown, &["sac", "pid"], false);
+            for p in &mut panels {
+                p.title = format!("Fig. 5.6 SAC vs PID, LOE: {}", p.title);
+            }
+            let path = out.join("fig-5.6.png");
+            plot::write_png(&path, &panels, 3, 1800, 520)?;
+            files.push(path);
+        }
+    }
+    let summary = serde_json::json!({ "runs": runs, "rows": rows });
+    let path = out.join("summary.json");
+    uav_rl::policy::write_atomic(&path, serde_json::to_string_pretty(&summary)?.as_bytes())?;
+    files.push(path);
+    Ok(files)
+}
+
+/// The thesis's findings per figure (chapter 5 gives no tables or numbers).
+pub const THESIS_FINDINGS: [(&str, &str); 4] = [
+    ("none", "Fig. 5.3: \"the SAC controller is trying to minimize the overall errors and tracks the reference well\""),
+    (
+        "loe",
+        "Fig. 5.4: aileron -75 %, elevator -80 %, rudder -70 % at 10 s: \"Initially, the aircraft's altitude drops a bit. The situation is even worse in phi and psi. But soon, the aircraft keeps up with reference ... within acceptable limits\"",
+    ),
+    (
+        "rudder-stuck",
+        "Fig. 5.5: rudder stuck at 5 deg from 10 s: \"the system remains stable and robust. The errors in yaw and roll motion are inevitably turned to be big but they recover to normal eventually\"",
+    ),
+    (
+        "pid",
+        "Fig. 5.6 (LOE): \"When fault occurs, the performance of PID controller degrades a lot while the performance of proposed SAC controller is less fluctuating. But after a while, the performance of PID controller is obviously better than the SAC controller\"",
+    ),
+];
+
+fn mean_row<'a>(rows: impl Iterator<Item = &'a ScenarioRow>) -> Option<ChannelRow> {
+    let v: Vec<&ChannelRow> = rows.map(|r| &r.row).collect();
+    let first = (*v.first()?).clone();
+    let m = |f: &dyn Fn(&ChannelRow) -> f64| v.iter().map(|r| f(r)).sum::<f64>() / v.len() as f64;
+    Some(ChannelRow {
+        rmse: m(&|r| r.rmse),
+        max_error: m(&|r| r.max_error),
+        max_after_fault: m(&|r| r.max_after_fault),
+        rmse_late: m(&|r| r.rmse_late),
+        recovery_s: m(&|r| r.recovery_s),
+        recovered: v.iter().all(|r| r.recovered),
+        ..first
+    })
+}
+
+/// The report as text: per scenario the thesis's finding, then our figures (means over seeds)
+/// and which controller is better in the transient and after it.
+pub fn format_report(r: &Report) -> String {
+    let mut s = String::new();
+    let seeds = r.runs.iter().filter(|x| x.variant == "sac" && x.axis == "lon").count();
+    for scenario in SCENARIOS {
+        let finding = THESIS_FINDINGS.iter().find(|(k, _)| *k == scenario).map(|(_, v)| *v).unwrap_or("");
+        let _ = writeln!(s, "\n== {scenario} ==\nthesis: {finding}");
+        let _ = writeln!(s, "ours (SAC variants: mean over {seeds} seed(s)):");
+        let mut table = Vec::new();
+        for c in ["psi", "phi", "h"] {
+            for ctl in ["sac", "sac-no-robust", "pid"] {
+                if let Some(m) = mean_row(
+                    r.rows.iter().filter(|x| x.scenario == scenario && x.row.channel == c && x.row.controller == ctl),
+                ) {
+                    table.push(m);
+                }
+            }
+        }
+        s.push_str(&format_rows(&table));
+        for c in ["psi", "phi", "h"] {
+            let get = |ctl: &str| table.iter().find(|x| x.channel == c && x.controller == ctl);
+            if let (Some(sac), Some(pid)) = (get("sac"), get("pid")) {
+                let better = |a: f64, b: f64| if a < b { "SAC" } else { "PID" };
+                let _ = writeln!(
+                    s,
+                    "  {c}: transient (max error 10 s after the fault) better: {} ({:.2} vs PID {:.2}); after it (RMSE late) better: {} ({:.2} vs PID {:.2})",
+                    better(sac.max_after_fault, pid.max_after_fault),
+                    sac.max_after_fault,
+                    pid.max_after_fault,
+                    better(sac.rmse_late, pid.rmse_late),
+                    sac.rmse_late,
+                    pid.rmse_late
+                );
+            }
+        }
+    }
+    let _ = writeln!(s, "\nthesis: {}", THESIS_FINDINGS[3].1);
+    let trained: Vec<&TrainedRun> = r.runs.iter().filter(|x| x.wall_s > 0.0).collect();
+    for t in &trained {
+        let _ =
+            writeln!(s, "training {} seed {} {}: {} steps in {:.1} s", t.variant, t.seed, t.axis, t.steps, t.wall_s);
+    }
+    if trained.is_empty() {
+        let _ = writeln!(s, "every run was reused (complete with the same config)");
+    }
+    for f in &r.files {
+        let _ = writeln!(s, "wrote {}", f.display());
+    }
+    s
+}
