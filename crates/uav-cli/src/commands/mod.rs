@@ -52,6 +52,23 @@ pub fn jobs(jobs: Option<usize>) -> Result<usize, RunError> {
     }
 }
 
+/// The registry's tasks and groups, for the `--help` of the commands that take one.
+pub fn task_names() -> String {
+    let tasks: Vec<&str> = uav_rl::tasks::registry::TASKS.iter().map(|t| t.name).collect();
+    let groups: Vec<String> = uav_rl::tasks::registry::GROUPS
+        .iter()
+        .map(|g| format!("{} ({})", g.name, g.members.iter().map(|(_, t)| *t).collect::<Vec<_>>().join(" + ")))
+        .collect();
+    format!("{}; the group {}", tasks.join(", "), groups.join(", the group "))
+}
+
+/// Each task's algorithms, the default first, for `--help`.
+pub fn algo_names() -> String {
+    let per_task: Vec<String> =
+        uav_rl::tasks::registry::TASKS.iter().map(|t| format!("{} {}", t.name, t.algos.join(" or "))).collect();
+    format!("The algorithm (default: the task's first): {}", per_task.join("; "))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

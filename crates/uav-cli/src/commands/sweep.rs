@@ -8,8 +8,7 @@ use uav_run::Result;
 /// The sweep's arguments.
 #[derive(Debug, Args)]
 pub struct SweepArgs {
-    /// The task or group (pendulum, path-following, formation, landing, ftc-lon, ftc-lat, ftc).
-    #[arg(long)]
+    #[arg(long, help = format!("The task or group: {}", super::task_names()))]
     task: String,
     /// The algorithm (default: the task's).
     #[arg(long)]

@@ -12,14 +12,12 @@ use uav_run::{Result, RunError};
 /// The training's arguments.
 #[derive(Debug, Args)]
 pub struct TrainArgs {
-    /// The task: pendulum, path-following, formation, landing, ftc-lon, ftc-lat; the group
-    /// ftc (both fault-tolerant agents into one directory); or planner (the chapter-3
-    /// Q-learning planners, with --reward).
-    #[arg(required_unless_present = "resume")]
+    #[arg(
+        required_unless_present = "resume",
+        help = format!("The task: {} (a group trains its agents into one directory); or planner (the chapter-3 Q-learning planners, with --reward)", super::task_names())
+    )]
     task: Option<String>,
-    /// The algorithm (default: the task's first): pendulum td3, ddpg or sac; path-following
-    /// derb-ddpg, ddpg or dqn; formation td3 or ddpg; landing td3; ftc sac.
-    #[arg(long)]
+    #[arg(long, help = super::algo_names())]
     algo: Option<String>,
     /// The replay buffer: uniform, per (prioritized), derb (path-following) or per-dcrb
     /// (prioritized with dynamic capacity); default the task's own (formation: per-dcrb).
