@@ -5,6 +5,7 @@ pub mod cartpole;
 pub mod formation;
 pub mod ftc;
 pub mod gridworld;
+pub mod hover;
 pub mod landing;
 pub mod path_following;
 pub mod pendulum;

@@ -233,4 +233,5 @@ registry! {
     Landing => crate::tasks::landing::task::LandingTask,
     FtcLon => crate::tasks::ftc::task::FtcLonTask,
     FtcLat => crate::tasks::ftc::task::FtcLatTask,
+    Hover => crate::tasks::hover::task::HoverTask,
 }
