@@ -34,6 +34,13 @@ fn main() {
         let stem = f.file_stem().and_then(|s| s.to_str()).expect("test file names are UTF-8");
         out.push_str(&format!("#[path = {:?}]\nmod {stem};\n", f.display().to_string()));
     }
+    // What the list was written from, for the test that checks it against this checkout.
+    let names: Vec<String> = files
+        .iter()
+        .map(|f| format!("{:?}", f.file_stem().and_then(|s| s.to_str()).expect("test file names are UTF-8")))
+        .collect();
+    out.push_str(&format!("const LISTED_FROM: &str = {:?};\n", dir.display().to_string()));
+    out.push_str(&format!("const LISTED: &[&str] = &[{}];\n", names.join(", ")));
     let path = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("e2e_tests.rs");
     std::fs::write(&path, out).expect("OUT_DIR is writable");
 }
