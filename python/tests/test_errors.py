@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
+
 import pytest
 
 import uav
 
 
 def test_hierarchy():
-    for cls in (uav.ConfigError, uav.StateError, uav.FileError, uav.ActionError, uav.InternalError):
+    for cls in (uav.ConfigError, uav.StateError, uav.FileError, uav.ActionError, uav.InternalError, uav.DivergedError):
         assert issubclass(cls, uav.UavError)
     assert issubclass(uav.ScenarioError, uav.ConfigError)
     assert issubclass(uav.UavError, Exception)
@@ -88,3 +91,12 @@ def test_type_stubs_name_every_public_object_of_the_extension():
     public = {n for n in dir(uav._uav) if not n.startswith("_")} | {"__version__"}
     assert public - {"SpaceSpec"} <= stubbed | {"__version__"}
     assert stubbed - {"SpaceSpec", "__version__"} <= public
+
+
+def test_a_diverging_training_raises_and_is_marked_failed(tmp_path):
+    out = tmp_path / "diverge"
+    with pytest.raises(uav.DivergedError, match="diverged at step"):
+        uav.train("pendulum", "td3", seed=0, steps=1000, out=out,
+                  config={"td3.actor_lr": 1e30, "td3.critic_lr": 1e30, "train.learning_starts": 100})
+    status = json.loads((out / "status.json").read_text())
+    assert status["status"] == "failed" and "diverged" in status["reason"]

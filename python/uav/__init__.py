@@ -21,6 +21,7 @@ from . import _uav
 from ._uav import (
     ActionError,
     ConfigError,
+    DivergedError,
     FileError,
     InternalError,
     Policy,
@@ -38,6 +39,7 @@ __version__ = _uav.__version__
 __all__ = [
     "ActionError",
     "ConfigError",
+    "DivergedError",
     "FileError",
     "InternalError",
     "Policy",

@@ -29,6 +29,12 @@ create_exception!(
 );
 create_exception!(uav, ActionError, UavError, "An action of the wrong length, type or (discrete) range.");
 create_exception!(uav, InternalError, UavError, "A broken invariant inside the library (a bug).");
+create_exception!(
+    uav,
+    DivergedError,
+    UavError,
+    "Training produced a non-finite loss, action, reward or observation and stopped; the run is marked failed."
+);
 
 /// The Python exception for a learning error.
 pub fn rl_err(e: RlError) -> PyErr {
@@ -38,6 +44,7 @@ pub fn rl_err(e: RlError) -> PyErr {
         RlError::InvalidState(_) => StateError::new_err(msg),
         RlError::Io { .. } | RlError::BadFile { .. } => FileError::new_err(msg),
         RlError::Internal(_) => InternalError::new_err(msg),
+        RlError::Diverged { .. } => DivergedError::new_err(msg),
     }
 }
 
@@ -81,6 +88,7 @@ fn rl_err_with(e: &RlError, msg: String) -> PyErr {
         RlError::InvalidState(_) => StateError::new_err(msg),
         RlError::Io { .. } | RlError::BadFile { .. } => FileError::new_err(msg),
         RlError::Internal(_) => InternalError::new_err(msg),
+        RlError::Diverged { .. } => DivergedError::new_err(msg),
     }
 }
 
@@ -107,5 +115,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ScenarioError", py.get_type::<ScenarioError>())?;
     m.add("ActionError", py.get_type::<ActionError>())?;
     m.add("InternalError", py.get_type::<InternalError>())?;
+    m.add("DivergedError", py.get_type::<DivergedError>())?;
     Ok(())
 }

@@ -35,6 +35,17 @@ pub enum RlError {
         /// What is wrong with it.
         message: String,
     },
+    /// Training produced a non-finite number (a loss, an action, a reward or an
+    /// observation): the run stops instead of saving a policy that is not one.
+    #[error(
+        "training diverged at step {step}: {what} (the run is marked failed; its last checkpoint, if any, is from before this step: lower the learning rates or check the task's settings)"
+    )]
+    Diverged {
+        /// The environment step at which it was found.
+        step: u64,
+        /// What was not finite.
+        what: String,
+    },
     /// A bug: an invariant of this crate did not hold.
     #[error("internal error: {0}")]
     Internal(String),

@@ -170,8 +170,21 @@ impl Policy {
                         format!("tensor `{name}` is {:?} {:?}, expected F32 {shape:?}", t.dtype(), t.shape()),
                     ));
                 }
+                let start = params.len();
                 params.extend(t.data().chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])));
+                if let Some(j) = params[start..].iter().position(|v| !v.is_finite()) {
+                    return Err(bad_file(
+                        &st_path,
+                        format!(
+                            "{name}[{j}] is {}: a policy's weights are finite (those of a diverged training are not a policy)",
+                            params[start + j]
+                        ),
+                    ));
+                }
             }
+        }
+        if meta.action_low.iter().chain(&meta.action_high).any(|v| !v.is_finite()) {
+            return Err(bad_file(&json_path, "action_low and action_high must be finite"));
         }
         let net = Mlp::from_parts(meta.layers.clone(), params)
             .ok_or_else(|| bad_file(&json_path, "layers do not chain (each layer's inputs = previous outputs)"))?;

@@ -318,6 +318,10 @@ pub fn evaluate_with<E: Env>(
     Ok(returns)
 }
 
+fn diverged(step: u64, what: String) -> RlError {
+    RlError::Diverged { step, what }
+}
+
 /// Runs the loop until `config.total_steps` steps or `config.max_episodes` episodes,
 /// whichever comes first (or until the observer stops it). Returns whether the run
 /// completed.
@@ -357,7 +361,16 @@ pub fn train<E: Env + Clone>(
                 }
             }
         }
+        if let Some(i) = action.iter().position(|a| !a.is_finite()) {
+            return Err(diverged(state.step, format!("the policy's action {i} is {}", action[i])));
+        }
         let out = state.env.step(&action, &mut next_obs);
+        if !out.reward.is_finite() {
+            return Err(diverged(state.step, format!("the reward is {}", out.reward)));
+        }
+        if let Some(i) = next_obs.iter().position(|o| !o.is_finite()) {
+            return Err(diverged(state.step, format!("observation {i} is {}", next_obs[i])));
+        }
         if k == 1 {
             state.buffer.push(&state.obs, &action, out.reward as f32, &next_obs, out.terminated);
         } else {
@@ -406,7 +419,15 @@ pub fn train<E: Env + Clone>(
         if state.step > config.learning_starts && state.step.is_multiple_of(config.train_freq) {
             for _ in 0..config.gradient_steps {
                 state.buffer.sample(config.batch_size, &mut state.rng, &mut batch);
-                last_update = Some(state.agent.update(&batch, &mut state.rng, &mut td_abs));
+                let stats = state.agent.update(&batch, &mut state.rng, &mut td_abs);
+                let actor = stats.actor_loss.unwrap_or(0.0);
+                if !(stats.critic_loss.is_finite() && actor.is_finite()) {
+                    return Err(diverged(
+                        state.step,
+                        format!("the critic loss is {} and the actor loss {actor}", stats.critic_loss),
+                    ));
+                }
+                last_update = Some(stats);
                 if state.buffer.wants_td() {
                     state.buffer.after_update(&batch, &td_abs);
                 }
@@ -422,6 +443,9 @@ pub fn train<E: Env + Clone>(
                 config.eval_episodes,
                 config.eval_seed + state.evaluations * u64::from(config.eval_episodes),
             )?;
+            if let Some(r) = returns.iter().find(|r| !r.is_finite()) {
+                return Err(diverged(state.step, format!("an evaluation return is {r}")));
+            }
             state.evaluations += 1;
             observer.on_eval(&EvalRecord { step: state.step, returns })?;
         }

@@ -5,7 +5,8 @@
 //! RUN/
 //!   run.json          what the directory is: {"format": 1, "kind": "single" | "tilt" | "group" | "planner", ...}
 //!   config.toml       the config exactly as resolved
-//!   status.json       "running", "interrupted" (resumable) or "complete"
+//!   status.json       "running", "interrupted" (resumable), "complete" or "failed" (with
+//!                     the reason: a divergence, an I/O error)
 //!   metrics.csv       one row per training episode
 //!   evaluations.csv   one row per periodic deterministic evaluation
 //!   checkpoints/      step_<N>.ckpt (the whole training state) and `latest`

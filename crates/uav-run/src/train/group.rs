@@ -32,7 +32,9 @@ pub fn train(group: &GroupInfo, overrides: &Overrides, opts: &TrainOptions) -> R
         .collect::<Result<Vec<_>>>()?;
     let first = &configs[0].1;
     let dir = opts.out.clone().unwrap_or_else(|| rundir::default_run_dir(group.name, &first.algo, first.seed));
+    crate::lock::RunLock::check_free(&dir)?;
     rundir::prepare(&dir, opts.force)?;
+    let _lock = crate::lock::RunLock::acquire(&dir)?;
     let members = group.members.iter().map(|(s, t)| (s.to_string(), t.to_string())).collect();
     rundir::write_kind(&dir, &RunKind::Group { group: group.name.into(), members })?;
     for (sub, config) in &configs {

@@ -20,6 +20,7 @@ use uav_rl::tasks::registry;
 
 use crate::config::{self, Overrides, RunConfig};
 use crate::error::{Result, RunError};
+use crate::lock::RunLock;
 use crate::progress::Progress;
 use crate::rundir::{self, RunKind};
 use crate::stop::StopToken;
@@ -128,7 +129,9 @@ pub fn train(name: &str, overrides: &Overrides, opts: &TrainOptions) -> Result<T
             let config = config::resolve(t.name, overrides)?;
             let dir =
                 opts.out.clone().unwrap_or_else(|| rundir::default_run_dir(&config.task, &config.algo, config.seed));
+            RunLock::check_free(&dir)?;
             rundir::prepare(&dir, opts.force)?;
+            let _lock = RunLock::acquire(&dir)?;
             if config.tilt.is_some() {
                 tilt::start(&dir, &config, &opts.control)
             } else {
@@ -141,7 +144,12 @@ pub fn train(name: &str, overrides: &Overrides, opts: &TrainOptions) -> Result<T
 /// Continues the training in `dir` from its newest checkpoint (a complete run or stage is
 /// left as it is).
 pub fn resume(dir: &Path, control: &Control) -> Result<TrainSummary> {
-    match rundir::read_kind(dir)? {
+    let kind = rundir::read_kind(dir)?;
+    let _lock = match kind {
+        RunKind::Planner { .. } => None,
+        _ => Some(RunLock::acquire(dir)?),
+    };
+    match kind {
         RunKind::Single { .. } => single::resume(dir, control),
         RunKind::Tilt { .. } => tilt::resume(dir, control),
         RunKind::Group { .. } => group::resume(dir, control),

@@ -236,7 +236,21 @@ pub fn run_loop<E: Env + Clone + Serialize>(
     // stays readable.
     let closed = observer.recorder.finish();
     observer.progress.finish();
-    let complete = result?;
+    let complete = match result {
+        Ok(complete) => complete,
+        Err(e) => {
+            // What was recorded up to the fault stays: the rows, the logs, the last
+            // checkpoint (from before it); the status says why the run ended.
+            let _ = observer.metrics.flush();
+            let _ = observer.evals.flush();
+            let reason = e.to_string();
+            let _ = rundir::write_status(
+                dir,
+                serde_json::json!({ "status": "failed", "step": state.step, "reason": reason }),
+            );
+            return Err(e.into());
+        }
+    };
     closed?;
     observer.metrics.flush().map_err(|e| RunError::io(&dir.join("metrics.csv"), e))?;
     observer.evals.flush().map_err(|e| RunError::io(&dir.join("evaluations.csv"), e))?;
