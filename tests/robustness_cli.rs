@@ -126,3 +126,26 @@ fn a_lock_left_by_a_killed_process_does_not_block() {
     ok(&["train", "pendulum", "--steps", "300", "--set", "train.learning_starts=100", "--force", "--quiet", "--out", s(&dir)]);
     assert_eq!(status(&dir)["status"], "complete");
 }
+
+#[test]
+fn sizes_a_user_sets_are_bounded_before_anything_is_allocated() {
+    let out = scratch("sizes");
+    let o = s(&out);
+    fails_with(&["train", "pendulum", "--set", "train.batch_size=100000000", "--out", o], &["train.batch_size", "1..=65536"]);
+    fails_with(
+        &["train", "pendulum", "--set", "train.buffer_size=100000000000", "--buffer", "per", "--out", o],
+        &["train.buffer_size", "1..=50000000"],
+    );
+    fails_with(
+        &["train", "pendulum", "--set", "train.eval_episodes=4294967295", "--out", o],
+        &["train.eval_episodes", "1..=100000"],
+    );
+    let deep = format!("td3.actor_hidden=[{}]", vec!["4096"; 60].join(","));
+    fails_with(&["train", "pendulum", "--set", &deep, "--out", o], &["td3.actor_hidden", "at most 16"]);
+    fails_with(
+        &["train", "pendulum", "--set", "td3.critic_hidden=[4096,4096,4096,4096,4096,4096]", "--out", o],
+        &["td3.critic_hidden", "16,777,216 weights"],
+    );
+    fails_with(&["train", "pendulum", "--seed", "18446744073709551615", "--out", o], &["--seed", "9223372036854775807"]);
+    fails_with(&["train", "pendulum", "--steps", "9223372036854775808", "--out", o], &["--steps", "9223372036854775807"]);
+}

@@ -75,7 +75,41 @@ impl Default for TrainConfig {
     }
 }
 
+/// Largest `batch_size`: a batch is allocated once, `batch × (2·obs + action + 2)` floats.
+pub const MAX_BATCH: usize = 65_536;
+/// Largest `buffer_size`, in transitions: at the widest observation of the tasks (the
+/// formation's 48 values) about 20 GB, so memory is checked against the machine too
+/// ([`TrainConfig::check_memory`]).
+pub const MAX_BUFFER: usize = 50_000_000;
+/// Largest `eval_episodes` (an evaluation runs in full at every `eval_every` steps).
+pub const MAX_EVAL_EPISODES: u32 = 100_000;
+/// Largest `gradient_steps` per update.
+pub const MAX_GRADIENT_STEPS: u32 = 10_000;
+
 impl TrainConfig {
+    /// Checks that a replay buffer of `buffer_size` transitions of `obs_dim` observations
+    /// and `act_dim` actions fits in the memory this machine has available (Linux's
+    /// `MemAvailable`; elsewhere the check passes), before it is allocated.
+    pub fn check_memory(&self, obs_dim: usize, act_dim: usize, rows: usize) -> Result<()> {
+        let per = (2 * obs_dim + act_dim + 3) * 4;
+        let bytes = (self.buffer_size as u128) * (per as u128) * (rows.max(1) as u128);
+        let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+            m.lines()
+                .find(|l| l.starts_with("MemAvailable:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<u128>().ok())
+                .map(|kb| kb * 1024)
+        });
+        match available {
+            Some(avail) if bytes > avail => Err(RlError::InvalidConfig {
+                key: "train.buffer_size".into(),
+                value: format!("{} (about {:.1} GB of transitions)", self.buffer_size, bytes as f64 / 1e9),
+                accepted: format!("a buffer that fits in the {:.1} GB this machine has available", avail as f64 / 1e9),
+            }),
+            _ => Ok(()),
+        }
+    }
+
     /// Checks every value, naming the key (as `train.KEY`) when one is out of range.
     pub fn validate(&self) -> Result<()> {
         let bad = |key: &str, value: String, accepted: &str| {
@@ -87,14 +121,17 @@ impl TrainConfig {
         if self.train_freq == 0 {
             return bad("train_freq", "0".into(), "an integer >= 1");
         }
-        if self.batch_size == 0 {
-            return bad("batch_size", "0".into(), "an integer >= 1");
+        if self.batch_size == 0 || self.batch_size > MAX_BATCH {
+            return bad("batch_size", self.batch_size.to_string(), "an integer in 1..=65536");
         }
-        if self.buffer_size == 0 {
-            return bad("buffer_size", "0".into(), "an integer >= 1");
+        if self.buffer_size == 0 || self.buffer_size > MAX_BUFFER {
+            return bad("buffer_size", self.buffer_size.to_string(), "an integer in 1..=50000000");
         }
-        if self.eval_episodes == 0 {
-            return bad("eval_episodes", "0".into(), "an integer >= 1");
+        if self.eval_episodes == 0 || self.eval_episodes > MAX_EVAL_EPISODES {
+            return bad("eval_episodes", self.eval_episodes.to_string(), "an integer in 1..=100000");
+        }
+        if self.gradient_steps > MAX_GRADIENT_STEPS {
+            return bad("gradient_steps", self.gradient_steps.to_string(), "an integer in 0..=10000");
         }
         self.memory.validate()?;
         match self.noise {
@@ -245,6 +282,7 @@ impl<E: Env + Clone> TrainState<E> {
     pub fn new(agent: Agent, mut env: E, config: &TrainConfig, seed: u64, rng: ChaCha8Rng) -> Result<Self> {
         config.validate()?;
         let (obs_dim, act_dim, _) = agent_dims(&env)?;
+        config.check_memory(obs_dim, act_dim, 1)?;
         let buffer = Memory::new(&config.memory, obs_dim, act_dim, config.buffer_size, &env.episode_metric_names())?;
         if buffer.wants_td() && !agent.reports_td() {
             return Err(RlError::InvalidConfig {

@@ -71,13 +71,15 @@ pub struct TrainArgs {
 }
 
 /// A whole number for `flag`, with the flag and what it accepts named when it is not one.
+/// At most `i64::MAX`: the run's `config.toml` records it, and TOML's integers are 64-bit
+/// signed.
 fn count(flag: &str, value: Option<&str>, min: u64) -> Result<Option<u64>> {
+    let max = i64::MAX as u64;
     value
         .map(|v| {
-            v.trim().parse::<u64>().ok().filter(|n| *n >= min).ok_or_else(|| {
+            v.trim().parse::<u64>().ok().filter(|n| (min..=max).contains(n)).ok_or_else(|| {
                 RunError::usage(format!(
-                    "invalid value '{v}' for '{flag}' (accepted: an integer in {min}..={})",
-                    u64::MAX
+                    "invalid value '{v}' for '{flag}' (accepted: an integer in {min}..={max}, the range of a config file's integers)"
                 ))
             })
         })

@@ -187,10 +187,26 @@ pub(crate) fn invalid(key: impl Into<String>, value: impl ToString, accepted: &s
     RlError::InvalidConfig { key: key.into(), value: value.to_string(), accepted: accepted.into() }
 }
 
-/// Hidden widths of a network: a non-empty list of widths in 1..=4096.
+/// Most hidden layers a network may have.
+pub const MAX_HIDDEN_LAYERS: usize = 16;
+/// Most weights between a network's hidden layers (`Σ wᵢ·wᵢ₊₁`): 16.7 M, 67 MB of `f32` per
+/// network; with its target copy and Adam's two moments a learner holds several, so this
+/// keeps the largest within a few GB, checked before anything is allocated.
+pub const MAX_HIDDEN_WEIGHTS: usize = 1 << 24;
+
+/// Hidden widths of a network: a non-empty list of at most [`MAX_HIDDEN_LAYERS`] widths in
+/// 1..=4096 with at most [`MAX_HIDDEN_WEIGHTS`] weights between them.
 pub(crate) fn check_hidden(key: String, hidden: &[usize]) -> Result<()> {
-    if hidden.is_empty() || hidden.iter().any(|&w| w == 0 || w > 4096) {
-        return Err(invalid(key, format!("{hidden:?}"), "a non-empty list of widths in 1..=4096"));
+    if hidden.is_empty() || hidden.len() > MAX_HIDDEN_LAYERS || hidden.iter().any(|&w| w == 0 || w > 4096) {
+        return Err(invalid(key, format!("{hidden:?}"), "a non-empty list of at most 16 widths in 1..=4096"));
+    }
+    let weights: usize = hidden.windows(2).map(|w| w[0] * w[1]).sum();
+    if weights > MAX_HIDDEN_WEIGHTS {
+        return Err(invalid(
+            key,
+            format!("{hidden:?} ({weights} weights between hidden layers)"),
+            "at most 16,777,216 weights between hidden layers",
+        ));
     }
     Ok(())
 }
