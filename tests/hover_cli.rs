@@ -58,7 +58,7 @@ fn trains_logs_and_reproduces_with_either_algorithm() {
             "{algo}: same seed, same policy bytes"
         );
         let meta: serde_json::Value = serde_json::from_slice(&std::fs::read(a.join("policy.json")).unwrap()).unwrap();
-        assert_eq!((meta["obs_dim"].as_u64(), meta["action_dim"].as_u64()), (Some(9), Some(3)), "{meta}");
+        assert_eq!((meta["obs_dim"].as_u64(), meta["action_dim"].as_u64()), (Some(11), Some(3)), "{meta}");
         let config = std::fs::read_to_string(a.join("config.toml")).unwrap();
         assert!(config.contains("[hover]") && config.contains("reach_radius_m = 0.3"), "{config}");
     }

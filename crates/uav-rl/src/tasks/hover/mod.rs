@@ -14,10 +14,11 @@
 //! Frames: the simulation is NED; what the agent sees and commands is x east, y north,
 //! z up, as in the landing task.
 //!
-//! - **Observation**, 9 values in `[-1, 1]`: the error from the vehicle to the waypoint
-//!   over `error_scale_m`, the velocity over `velocity_scale_m_s` (each clipped), and the
-//!   previous action (so that the policy sees what the inner loops are still turning into
-//!   attitude).
+//! - **Observation**, 11 values in `[-1, 1]`: the error from the vehicle to the waypoint
+//!   over `error_scale_m`, the velocity over `velocity_scale_m_s`, roll and pitch over the
+//!   cascade's `max_tilt_rad` (each clipped), and the previous action. The attitude and the
+//!   previous action are what the inner loops are still turning into acceleration: without
+//!   them the state the agent sees is not Markov (the acceleration under way is hidden).
 //! - **Action**: `[a_x, a_y, a_z]` in `[-1, 1]`, times `max_accel_xy_m_s2` and
 //!   `max_accel_z_m_s2` (gravity excluded: zero is hover).
 //! - **Reward** of a decision, with `d` the distance to the waypoint before (`d⁻`) and
@@ -77,6 +78,9 @@ pub const INFO_NAMES: [&str; 16] = [
     "uav_z",
     "waypoint_z",
 ];
+
+/// Length of the observation.
+pub const OBS_LEN: usize = 11;
 
 /// Length of [`Hover::state`]: time, waypoints reached, the waypoint (NED), then the 16
 /// quadrotor states.
@@ -226,10 +230,12 @@ impl Hover {
             v[1] / c.velocity_scale_m_s,
             v[2] / c.velocity_scale_m_s,
         ];
-        for (o, v) in obs.iter_mut().zip(vals) {
+        let tilt = self.config.cascade.max_tilt_rad;
+        let att = [self.state.attitude.x / tilt, self.state.attitude.y / tilt];
+        for (o, v) in obs.iter_mut().zip(vals.into_iter().chain(att)) {
             *o = v.clamp(-1.0, 1.0) as f32;
         }
-        obs[6..9].copy_from_slice(&self.prev_action);
+        obs[8..OBS_LEN].copy_from_slice(&self.prev_action);
     }
 
     /// The physical acceleration (x east, y north, z up; m/s²) of a normalised action.
@@ -273,7 +279,7 @@ impl Hover {
 
 impl Env for Hover {
     fn observation_space(&self) -> Space {
-        Space::uniform_box(9, -1.0, 1.0)
+        Space::uniform_box(OBS_LEN, -1.0, 1.0)
     }
 
     fn action_space(&self) -> Space {

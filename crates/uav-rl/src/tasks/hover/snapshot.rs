@@ -43,7 +43,7 @@ impl Hover {
         let mut env = Hover::new(config, 0)?;
         env.rng = snap.start_rng;
         if snap.started {
-            let mut obs = [0.0f32; 9];
+            let mut obs = [0.0f32; super::OBS_LEN];
             env.reset(None, &ResetOptions { state: snap.start_state }, &mut obs)?;
             for a in &snap.actions {
                 env.step(a, &mut obs);

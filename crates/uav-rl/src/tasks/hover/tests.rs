@@ -2,9 +2,9 @@ use super::*;
 use crate::task::Task;
 use crate::tasks::hover::task::HoverTask;
 
-fn env(seed: u64) -> (Hover, [f32; 9]) {
+fn env(seed: u64) -> (Hover, [f32; OBS_LEN]) {
     let mut env = Hover::new(HoverConfig::default(), seed).unwrap();
-    let mut obs = [0.0f32; 9];
+    let mut obs = [0.0f32; OBS_LEN];
     env.reset(None, &ResetOptions::default(), &mut obs).unwrap();
     (env, obs)
 }
@@ -34,9 +34,9 @@ fn observation_is_the_scaled_error_velocity_and_last_action() {
     assert!((f64::from(obs[0]) - (e.y / s).clamp(-1.0, 1.0)).abs() < 1e-6);
     assert!((f64::from(obs[1]) - (e.x / s).clamp(-1.0, 1.0)).abs() < 1e-6);
     assert!((f64::from(obs[2]) - (-e.z / s).clamp(-1.0, 1.0)).abs() < 1e-6);
-    assert_eq!(&obs[3..9], &[0.0; 6]);
+    assert_eq!(&obs[3..OBS_LEN], &[0.0; 8]);
     env.step(&[0.5, -0.25, 2.0], &mut obs);
-    assert_eq!(&obs[6..9], &[0.5, -0.25, 1.0], "the action is clipped to [-1, 1]");
+    assert_eq!(&obs[8..OBS_LEN], &[0.5, -0.25, 1.0], "the action is clipped to [-1, 1]");
     assert!(obs.iter().all(|v| (-1.0..=1.0).contains(v)));
 }
 
@@ -77,7 +77,7 @@ fn falling_to_the_ground_is_a_crash() {
 fn fly_pid(config: &HoverConfig, seed: u64) -> (EpisodeInfo, usize) {
     let mut env = Hover::new(config.clone(), seed).unwrap();
     let mut pid = HoverTask::baseline("pid", config).unwrap();
-    let mut obs = [0.0f32; 9];
+    let mut obs = [0.0f32; OBS_LEN];
     env.reset(None, &ResetOptions::default(), &mut obs).unwrap();
     pid.reset(&env);
     for n in 1.. {
@@ -112,7 +112,7 @@ fn a_checkpoint_replays_to_the_same_bits() {
     let bytes = serde_json::to_vec(&env).unwrap();
     let mut copy: Hover = serde_json::from_slice(&bytes).unwrap();
     assert_eq!(copy.state(), env.state());
-    let (mut a, mut b) = ([0.0f32; 9], [0.0f32; 9]);
+    let (mut a, mut b) = ([0.0f32; OBS_LEN], [0.0f32; OBS_LEN]);
     for _ in 0..30 {
         let ra = env.step(&[0.1, -0.4, 0.2], &mut a);
         let rb = copy.step(&[0.1, -0.4, 0.2], &mut b);
@@ -133,10 +133,10 @@ fn reset_from_a_state_restores_it() {
     }
     let s = env.state();
     let mut other = Hover::new(HoverConfig::default(), 77).unwrap();
-    let mut o2 = [0.0f32; 9];
+    let mut o2 = [0.0f32; OBS_LEN];
     other.reset(None, &ResetOptions { state: Some(s.clone()) }, &mut o2).unwrap();
     assert_eq!(other.state(), s);
-    assert_eq!(&o2[..6], &obs[..6]);
+    assert_eq!(&o2[..8], &obs[..8]);
     let bad = other.reset(None, &ResetOptions { state: Some(vec![0.0; 3]) }, &mut o2);
     assert!(bad.unwrap_err().to_string().contains("21 finite values"));
 }
