@@ -2,6 +2,7 @@
 //! the algorithms against published results.
 
 pub mod cartpole;
+pub mod episode_log;
 pub mod formation;
 pub mod ftc;
 pub mod gridworld;

@@ -57,6 +57,7 @@ pub use config::{HoverConfig, HoverReward};
 
 use crate::env::{Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
 use crate::error::{Result, RlError};
+use crate::tasks::episode_log::EpisodeLog;
 use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape, ned_to_enu};
 
 /// Names of [`Hover::info`]'s scalars (positions and accelerations x east, y north, z up).
@@ -108,10 +109,7 @@ pub struct Hover {
     /// The distance to the waypoint at the last decision (m).
     prev_distance: f64,
     // What replays the episode for a checkpoint (see snapshot.rs).
-    started: bool,
-    start_rng: ChaCha8Rng,
-    start_state: Option<Vec<f64>>,
-    actions: Vec<[f32; 3]>,
+    log: EpisodeLog,
 }
 
 impl Hover {
@@ -145,10 +143,7 @@ impl Hover {
             decisions: 0,
             info: INFO_NAMES.map(|n| (n, 0.0)),
             prev_distance: 0.0,
-            started: false,
-            start_rng: rng.clone(),
-            start_state: None,
-            actions: Vec::new(),
+            log: EpisodeLog::new(&rng),
             rng,
             config,
         })
@@ -306,10 +301,7 @@ impl Env for Hover {
                 )));
             }
         }
-        self.started = true;
-        self.start_rng = self.rng.clone();
-        self.start_state = options.state.clone();
-        self.actions.clear();
+        self.log.reset(&self.rng, options.state.clone());
         self.start(options.state.as_deref());
         self.write_obs(obs);
         Ok(())
@@ -321,7 +313,7 @@ impl Env for Hover {
             let v = action.get(i).copied().unwrap_or(0.0);
             if v.is_finite() { v.clamp(-1.0, 1.0) } else { 0.0 }
         });
-        self.actions.push(a);
+        self.log.step(a);
         let cmd = self.accel_of(&a);
         let accel_ned = Vector3::new(cmd[1], cmd[0], -cmd[2]);
         let dt = self.config.physics_dt_s;

@@ -68,6 +68,7 @@ pub use reward::{RewardConfig, RewardTerms, StepEvent};
 
 use crate::env::{Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
 use crate::error::{Result, RlError};
+use crate::tasks::episode_log::EpisodeLog;
 use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape, ned_to_enu};
 use outcome::Outcome;
 pub use outcome::{LandingClass, classify};
@@ -135,10 +136,7 @@ pub struct Landing {
     outcome: Option<Outcome>,
     info: [(&'static str, f64); 20],
     // What replays the episode for a checkpoint (see the Serialize impl).
-    started: bool,
-    start_rng: ChaCha8Rng,
-    start_state: Option<Vec<f64>>,
-    actions: Vec<[f32; 3]>,
+    log: EpisodeLog,
 }
 
 impl Landing {
@@ -178,10 +176,7 @@ impl Landing {
             prev_v: [0.0; 3],
             outcome: None,
             info: blank_info(),
-            started: false,
-            start_rng: rng.clone(),
-            start_state: None,
-            actions: Vec::new(),
+            log: EpisodeLog::new(&rng),
             rng,
             config,
         })
@@ -417,10 +412,7 @@ impl Env for Landing {
                 st.len()
             )));
         }
-        self.started = true;
-        self.start_rng = self.rng.clone();
-        self.start_state = options.state.clone();
-        self.actions.clear();
+        self.log.reset(&self.rng, options.state.clone());
         self.start(options.state.as_deref());
         self.write_obs(obs);
         Ok(())
@@ -428,7 +420,7 @@ impl Env for Landing {
 
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> StepOutcome {
         let a = [0, 1, 2].map(|i| action.get(i).copied().unwrap_or(0.0));
-        self.actions.push(a);
+        self.log.step(a);
         let cmd = self.accel_of(&a);
         // The queue holds the delayed commands (empty: no delay, the sim model).
         let applied = if self.delay.is_empty() {
