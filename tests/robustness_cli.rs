@@ -6,31 +6,32 @@
 use crate::common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
-use common::{fails_with, ok, uav};
+use common::{fails_with, ok, s, status, uav};
 
 fn scratch(name: &str) -> PathBuf {
     common::scratch("robustness_cli", name)
 }
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn status(dir: &Path) -> serde_json::Value {
-    serde_json::from_slice(&std::fs::read(dir.join("status.json")).unwrap()).unwrap()
-}
-
 #[test]
 fn a_diverging_training_fails_instead_of_saving_a_nan_policy() {
-    let dir = scratch("diverge");
+    // Prioritized replay too: its NaN TD errors once panicked in the sum tree.
+    for buffer in ["uniform", "per"] {
+        diverges_with(buffer);
+    }
+}
+
+fn diverges_with(buffer: &str) {
+    let dir = scratch(&format!("diverge-{buffer}"));
     let out = uav(&[
         "train",
         "pendulum",
         "--algo",
         "td3",
+        "--buffer",
+        buffer,
         "--steps",
         "2000",
         "--set",
@@ -74,18 +75,39 @@ fn eval_refuses_a_policy_with_non_finite_weights() {
     let header = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
     bytes[8 + header..8 + header + 4].copy_from_slice(&f32::NAN.to_le_bytes());
     std::fs::write(&path, bytes).unwrap();
+    // The sidecar's digest no longer matches ...
+    fails_with(&["eval", s(&dir)], &["policy.safetensors", "does not match"]);
+    // ... and with a sidecar that matches the NaN (a diverged training's own policy would
+    // have one), the weights themselves are refused.
+    let json = dir.join("policy.json");
+    let mut meta: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let mut digest: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in &std::fs::read(&path).unwrap() {
+        digest = (digest ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    meta["weights_digest"] = format!("fnv1a64:{digest:016x}").into();
+    std::fs::write(&json, meta.to_string()).unwrap();
     fails_with(&["eval", s(&dir)], &["policy.safetensors", "[0] is NaN", "not a policy"]);
 }
 
 fn spawn_long_training(dir: &Path) -> Child {
-    let child = Command::new(env!("CARGO_BIN_EXE_uav"))
-        .args(["train", "pendulum", "--preset", "thesis", "--steps", "100000000", "--set", "train.learning_starts=100"])
-        .args(["--set", "train.eval_every=0", "--set", "train.checkpoint_every=0", "--quiet", "--out", s(dir)])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = common::spawn(&[
+        "train",
+        "pendulum",
+        "--preset",
+        "thesis",
+        "--steps",
+        "100000000",
+        "--set",
+        "train.learning_starts=100",
+        "--set",
+        "train.eval_every=0",
+        "--set",
+        "train.checkpoint_every=0",
+        "--quiet",
+        "--out",
+        s(dir),
+    ]);
     // Running: the lock is taken before the status says so.
     let t0 = Instant::now();
     while !std::fs::read_to_string(dir.join("status.json")).is_ok_and(|s| s.contains("running")) {

@@ -218,15 +218,23 @@ fn bad_input_exits_2_with_a_message_that_names_it() {
     args.extend_from_slice(TINY);
     fails_with(&args, &["already exists", "--force"]);
     assert_eq!(policy_bytes(&run), before);
-    // A corrupt checkpoint is named and refused.
-    let latest = std::fs::read_to_string(run.join("checkpoints/latest")).unwrap();
-    let ck = run.join("checkpoints").join(latest.trim());
-    let mut bytes = std::fs::read(&ck).unwrap();
-    let n = bytes.len();
-    bytes[n / 2] ^= 0xff;
-    std::fs::write(&ck, &bytes).unwrap();
-    fails_with(&["train", "--resume", run.to_str().unwrap()], &["corrupt checkpoint", latest.trim()]);
-    std::fs::remove_file(&ck).unwrap();
-    fails_with(&["train", "--resume", run.to_str().unwrap()], &["missing"]);
+    // Corrupt checkpoints are named and refused (one of several is passed over: see
+    // faults_cli.rs).
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(run.join("checkpoints")).unwrap() {
+        let ck = entry.unwrap().path();
+        if ck.extension().is_some_and(|e| e == "ckpt") {
+            let mut bytes = std::fs::read(&ck).unwrap();
+            let n = bytes.len();
+            bytes[n / 2] ^= 0xff;
+            std::fs::write(&ck, &bytes).unwrap();
+            names.push(ck.file_name().unwrap().to_str().unwrap().to_string());
+        }
+    }
+    let mut needles = vec!["no checkpoint to resume from is usable", "corrupt checkpoint"];
+    needles.extend(names.iter().map(String::as_str));
+    fails_with(&["train", "--resume", run.to_str().unwrap()], &needles);
+    std::fs::remove_dir_all(run.join("checkpoints")).unwrap();
+    fails_with(&["train", "--resume", run.to_str().unwrap()], &["no checkpoint"]);
     fails_with(&["eval", run.to_str().unwrap(), "--episodes", "0"], &["--episodes"]);
 }

@@ -1,8 +1,10 @@
-//! A small, portable digest of floating-point trajectories, for golden determinism tests.
+//! A small, portable digest of floating-point trajectories, for golden determinism tests,
+//! and of files (checkpoints, policies, Q-tables), for their integrity checks.
 //!
-//! FNV-1a over the little-endian bit patterns of every `f64`: any change of a single bit
-//! in any state of any step changes the digest, and the result does not depend on the
-//! platform or on hash-map seeds.
+//! FNV-1a over the little-endian bit patterns of every `f64` (or over the bytes): any
+//! change of a single bit in any state of any step changes the digest, and the result does
+//! not depend on the platform or on hash-map seeds. It guards against truncation and
+//! accidental corruption, not against someone forging a file.
 
 /// An FNV-1a 64-bit hasher over `f64` bit patterns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,6 +32,22 @@ impl Digest {
             self.0 ^= u64::from(byte);
             self.0 = self.0.wrapping_mul(Self::PRIME);
         }
+    }
+
+    /// Feeds raw bytes.
+    #[inline]
+    pub fn push_bytes(&mut self, bytes: &[u8]) {
+        for &byte in bytes {
+            self.0 ^= u64::from(byte);
+            self.0 = self.0.wrapping_mul(Self::PRIME);
+        }
+    }
+
+    /// The digest of `bytes` (a file's contents).
+    pub fn of_bytes(bytes: &[u8]) -> u64 {
+        let mut d = Self::new();
+        d.push_bytes(bytes);
+        d.value()
     }
 
     /// Feeds every value of a slice (a state vector's `as_slice()`).
@@ -61,6 +79,14 @@ mod tests {
             h = h.wrapping_mul(0x100000001b3);
         }
         assert_eq!(d.value(), h);
+    }
+
+    #[test]
+    fn bytes_and_values_agree() {
+        let mut d = Digest::new();
+        d.push(1.0);
+        assert_eq!(Digest::of_bytes(&1.0f64.to_le_bytes()), d.value());
+        assert_eq!(Digest::of_bytes(b""), 0xcbf29ce484222325);
     }
 
     #[test]

@@ -65,6 +65,12 @@ pub struct Scenario {
     pub max_steps: u32,
 }
 
+/// The most steps a flight may last (`max_steps`).
+pub const MAX_STEPS: u32 = 1_000_000;
+/// The most nodes the A* lattice of a scenario may have (bounds over the step length per
+/// axis): about 0.5 GB of search state at most.
+pub const MAX_LATTICE_NODES: u64 = 1 << 24;
+
 /// The defaults of the optional keys.
 pub const DEFAULT_DT: f64 = 0.5;
 /// Default `uav_speed`, m/s.
@@ -197,6 +203,28 @@ impl Scenario {
         positive(self.dt, "dt")?;
         positive(self.uav_speed, "uav_speed")?;
         positive(self.detection_range, "detection_range")?;
+        if self.max_steps == 0 || self.max_steps > MAX_STEPS {
+            return Err(PlannerError::scenario(
+                "max_steps",
+                format!("{} (accepted: an integer in 1..=1000000, the path of a flight is kept)", self.max_steps),
+            ));
+        }
+        // The A* baseline holds the lattice of the step length over the bounds; a step far
+        // smaller than the area would make it larger than any machine's memory.
+        let extent = self.bounds.max - self.bounds.min;
+        let nodes: f64 = (0..3).map(|i| (extent[i] / self.step_length()).floor() + 1.0).product();
+        if nodes.is_nan() || nodes > MAX_LATTICE_NODES as f64 {
+            return Err(PlannerError::scenario(
+                "uav_speed",
+                format!(
+                    "a step of uav_speed * dt = {} m over bounds of {} x {} x {} m makes an A* lattice of {nodes:.3e} nodes (accepted: at most {MAX_LATTICE_NODES}; lengthen the step or shrink the bounds)",
+                    self.step_length(),
+                    extent.x,
+                    extent.y,
+                    extent.z
+                ),
+            ));
+        }
         for (i, o) in self.obstacles.iter().enumerate() {
             let p = format!("obstacles[{i}]");
             match o.shape {

@@ -18,7 +18,9 @@ use crate::error::{PlannerError, Result};
 use crate::sensor::{N_STATES, StateParts};
 
 const ABSENT: u32 = u32::MAX;
-const MAGIC: &[u8; 8] = b"UAVQTAB1";
+/// The file form with a digest (written); [`MAGIC_V1`] files, without one, still load.
+const MAGIC: &[u8; 8] = b"UAVQTAB2";
+const MAGIC_V1: &[u8; 8] = b"UAVQTAB1";
 
 /// A training table: dense index, `f64` rows created on first write.
 #[derive(Debug, Clone)]
@@ -176,11 +178,13 @@ impl PolicyTable {
         self.index.len() * 4 + self.keys.len() * 4 + self.values.len() * 4
     }
 
-    /// The compact file form: the magic `UAVQTAB1`, the number of actions and of rows (u32
-    /// little-endian each), then per row in key order its key (u32) and its values (f32),
-    /// all little-endian. `header` is stored before the rows, length-prefixed.
+    /// The compact file form: the magic `UAVQTAB2`, the header's length (u32) and the
+    /// header, the number of actions and of rows (u32 each), then per row in key order its
+    /// key (u32) and its values (f32), and last the FNV-1a 64 digest (u64) of every byte
+    /// before it; all little-endian. Files of the first form (`UAVQTAB1`) are the same
+    /// without the digest.
     pub fn to_bytes(&self, header: &[u8]) -> Vec<u8> {
-        let mut out = Vec::with_capacity(20 + header.len() + self.keys.len() * (4 + 4 * N_ACTIONS));
+        let mut out = Vec::with_capacity(28 + header.len() + self.keys.len() * (4 + 4 * N_ACTIONS));
         out.extend_from_slice(MAGIC);
         out.extend_from_slice(&(header.len() as u32).to_le_bytes());
         out.extend_from_slice(header);
@@ -192,6 +196,8 @@ impl PolicyTable {
                 out.extend_from_slice(&v.to_le_bytes());
             }
         }
+        let digest = uav_dynamics::digest::Digest::of_bytes(&out);
+        out.extend_from_slice(&digest.to_le_bytes());
         out
     }
 
@@ -199,16 +205,28 @@ impl PolicyTable {
     /// error messages.
     pub fn from_bytes(bytes: &[u8], name: &str) -> Result<(Self, Vec<u8>)> {
         let bad = |m: &str| PlannerError::BadFile { path: name.to_string(), message: m.to_string() };
-        let mut at = 0usize;
+        let bytes = match bytes.get(..8) {
+            Some(m) if m == MAGIC => {
+                let Some(split) = bytes.len().checked_sub(8).filter(|&n| n >= 8) else {
+                    return Err(bad("truncated Q-table file"));
+                };
+                let (body, tail) = bytes.split_at(split);
+                let want = u64::from_le_bytes(tail.try_into().expect("8 bytes"));
+                if uav_dynamics::digest::Digest::of_bytes(body) != want {
+                    return Err(bad("corrupt Q-table file: digest mismatch (truncated or altered)"));
+                }
+                body
+            }
+            Some(m) if m == MAGIC_V1 => bytes,
+            _ => return Err(bad("not a Q-table file (bad magic)")),
+        };
+        let mut at = 8usize;
         let mut take = |n: usize| -> Result<&[u8]> {
             let s = bytes.get(at..at + n).ok_or_else(|| bad("truncated Q-table file"))?;
             at += n;
             Ok(s)
         };
         let u32_at = |s: &[u8]| u32::from_le_bytes(s.try_into().expect("4 bytes"));
-        if take(8)? != MAGIC {
-            return Err(bad("not a Q-table file (bad magic)"));
-        }
         let hlen = u32_at(take(4)?) as usize;
         let header = take(hlen)?.to_vec();
         if u32_at(take(4)?) as usize != N_ACTIONS {
@@ -226,6 +244,12 @@ impl PolicyTable {
             let raw = take(4 * N_ACTIONS)?;
             let row: [f32; N_ACTIONS] =
                 std::array::from_fn(|a| f32::from_le_bytes(raw[4 * a..4 * a + 4].try_into().expect("4 bytes")));
+            if let Some(a) = row.iter().position(|v| !v.is_finite()) {
+                return Err(bad(&format!(
+                    "state {k}, action {a}: the value is {} (a Q-table's values are finite)",
+                    row[a]
+                )));
+            }
             t.push(k, &row);
         }
         if at != bytes.len() {
@@ -251,7 +275,7 @@ mod tests {
         let p = t.to_policy();
         assert_eq!(p.keys(), [7, 900]);
         let bytes = p.to_bytes(b"hdr");
-        assert_eq!(bytes.len(), 8 + 4 + 3 + 8 + 2 * (4 + 4 * N_ACTIONS));
+        assert_eq!(bytes.len(), 8 + 4 + 3 + 8 + 2 * (4 + 4 * N_ACTIONS) + 8);
         let (q, h) = PolicyTable::from_bytes(&bytes, "t").unwrap();
         assert_eq!((q, h.as_slice()), (p.clone(), &b"hdr"[..]));
         let mut total = [0.0f32; N_ACTIONS];
@@ -260,5 +284,34 @@ mod tests {
         p.add_row(11, &mut total);
         assert_eq!(total[3], 5.0);
         assert!(PolicyTable::from_bytes(&bytes[..bytes.len() - 1], "t").is_err());
+    }
+
+    #[test]
+    fn altered_truncated_and_non_finite_tables_are_refused_and_old_files_load() {
+        let mut t = IndexedTable::new(0.0, false);
+        t.row_mut(42)[1] = 1.5;
+        let p = t.to_policy();
+        let bytes = p.to_bytes(b"{}");
+        let mut flipped = bytes.clone();
+        flipped[30] ^= 1;
+        let e = PolicyTable::from_bytes(&flipped, "q.bin").unwrap_err().to_string();
+        assert!(e.contains("q.bin") && e.contains("digest mismatch"), "{e}");
+        for n in [0, 7, 8, 15, 16, bytes.len() - 8] {
+            assert!(PolicyTable::from_bytes(&bytes[..n], "q.bin").is_err(), "{n} bytes");
+        }
+        // The first form: no digest.
+        let mut v1 = bytes[..bytes.len() - 8].to_vec();
+        v1[..8].copy_from_slice(MAGIC_V1);
+        assert_eq!(PolicyTable::from_bytes(&v1, "q.bin").unwrap().0, p);
+        // A NaN value, with a digest that matches it.
+        let at = v1.len() - 4 * N_ACTIONS;
+        v1[at..at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+        let e = PolicyTable::from_bytes(&v1, "q.bin").unwrap_err().to_string();
+        assert!(e.contains("state 42, action 0") && e.contains("NaN"), "{e}");
+        let mut v2 = v1.clone();
+        v2[..8].copy_from_slice(MAGIC);
+        let d = uav_dynamics::digest::Digest::of_bytes(&v2);
+        v2.extend_from_slice(&d.to_le_bytes());
+        assert!(PolicyTable::from_bytes(&v2, "q.bin").unwrap_err().to_string().contains("NaN"));
     }
 }

@@ -219,7 +219,9 @@ impl TrainedPlanner {
         std::fs::create_dir_all(dir).map_err(|e| PlannerError::io(dir, e))?;
         let table_path = dir.join(TABLE_FILE);
         let bytes = self.to_bytes();
-        std::fs::write(&table_path, &bytes).map_err(|e| PlannerError::io(&table_path, e))?;
+        // Atomically: a crash or a full disk never leaves a truncated table under the name.
+        uav_rl::policy::write_atomic(&table_path, &bytes)
+            .map_err(|e| PlannerError::Io { path: table_path.display().to_string(), message: e.to_string() })?;
         let curves_path = dir.join(CURVES_FILE);
         std::fs::write(&curves_path, self.curves.to_csv()).map_err(|e| PlannerError::io(&curves_path, e))?;
         Ok(SavedPolicy { table_path, table_bytes: bytes.len() as u64, curves_path })

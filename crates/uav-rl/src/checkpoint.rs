@@ -16,12 +16,7 @@ use crate::policy::write_atomic;
 const MAGIC: &[u8; 8] = b"UAVCKPT1";
 
 fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
+    uav_dynamics::digest::Digest::of_bytes(bytes)
 }
 
 /// The bytes of a checkpoint of `state`.

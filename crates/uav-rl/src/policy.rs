@@ -60,6 +60,17 @@ pub struct PolicyMeta {
     pub action_high: Vec<f32>,
     /// The training config as resolved, for the record.
     pub config: serde_json::Value,
+    /// `fnv1a64:` and 16 hex digits: the FNV-1a digest of `policy.safetensors`, set by
+    /// [`save_policy`] and checked by [`Policy::load`], so a truncated or altered weights
+    /// file (or one from another policy) is refused by name. Absent in files written
+    /// before it existed, which load unchecked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weights_digest: Option<String>,
+}
+
+/// The [`PolicyMeta::weights_digest`] of a weights file's bytes.
+pub fn weights_digest(safetensors: &[u8]) -> String {
+    format!("fnv1a64:{:016x}", uav_dynamics::digest::Digest::of_bytes(safetensors))
 }
 
 /// Paths of the two files of a policy whose stem is `path` (with or without extension).
@@ -81,15 +92,24 @@ fn bad_file(path: &Path, message: impl Into<String>) -> RlError {
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so
-/// a crash never leaves a truncated file under the final name.
+/// a crash never leaves a truncated file under the final name; when the write fails (a
+/// full disk) the temporary file is removed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     use std::io::Write;
     let tmp = path.with_extension(format!("{}.partial", path.extension().and_then(|e| e.to_str()).unwrap_or("")));
-    let mut f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
-    f.write_all(bytes).map_err(|e| io_err(&tmp, e))?;
-    f.sync_all().map_err(|e| io_err(&tmp, e))?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
+    let written = std::fs::File::create(&tmp).and_then(|mut f| {
+        f.write_all(bytes)?;
+        f.sync_all()
+    });
+    if let Err(e) = written {
+        // A full disk: the partial file goes, what was under the name stays.
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io_err(path, e));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io_err(path, e)
+    })
 }
 
 /// The safetensors bytes of an actor. Tensor order and header are fixed, so the same
@@ -117,8 +137,10 @@ pub fn actor_to_safetensors(actor: &Mlp) -> Result<Vec<u8>> {
 /// Writes `policy.safetensors` and `policy.json` for `actor` at `path` (a stem).
 pub fn save_policy(path: &Path, actor: &Mlp, meta: &PolicyMeta) -> Result<()> {
     let (st_path, json_path) = policy_paths(path);
-    write_atomic(&st_path, &actor_to_safetensors(actor)?)?;
-    let json = serde_json::to_vec_pretty(meta).map_err(|e| RlError::Internal(e.to_string()))?;
+    let weights = actor_to_safetensors(actor)?;
+    let meta = PolicyMeta { weights_digest: Some(weights_digest(&weights)), ..meta.clone() };
+    write_atomic(&st_path, &weights)?;
+    let json = serde_json::to_vec_pretty(&meta).map_err(|e| RlError::Internal(e.to_string()))?;
     write_atomic(&json_path, &json)
 }
 
@@ -148,15 +170,34 @@ impl Policy {
         let stem = if path.is_dir() { path.join("policy") } else { path.to_path_buf() };
         let (st_path, json_path) = policy_paths(&stem);
         let json = std::fs::read(&json_path).map_err(|e| io_err(&json_path, e))?;
-        let meta: PolicyMeta = serde_json::from_slice(&json).map_err(|e| bad_file(&json_path, e.to_string()))?;
+        let bytes = std::fs::read(&st_path).map_err(|e| io_err(&st_path, e))?;
+        Self::from_bytes(&json, &bytes, &json_path, &st_path)
+    }
+
+    /// A policy from the bytes of its two files, checked as [`Policy::load`] checks them;
+    /// the paths are what errors name.
+    pub fn from_bytes(json: &[u8], bytes: &[u8], json_path: &Path, st_path: &Path) -> Result<Self> {
+        let (json_path, st_path) = (json_path.to_path_buf(), st_path.to_path_buf());
+        let meta: PolicyMeta = serde_json::from_slice(json).map_err(|e| bad_file(&json_path, e.to_string()))?;
         if meta.format_version != POLICY_FORMAT_VERSION {
             return Err(bad_file(
                 &json_path,
                 format!("format_version {} (accepted: {POLICY_FORMAT_VERSION})", meta.format_version),
             ));
         }
-        let bytes = std::fs::read(&st_path).map_err(|e| io_err(&st_path, e))?;
-        let tensors = SafeTensors::deserialize(&bytes).map_err(|e| bad_file(&st_path, e.to_string()))?;
+        if let Some(want) = &meta.weights_digest {
+            let got = weights_digest(bytes);
+            if &got != want {
+                return Err(bad_file(
+                    &st_path,
+                    format!(
+                        "digest {got} does not match {want} in {} (the weights were altered or truncated, or belong to another policy)",
+                        json_path.display()
+                    ),
+                ));
+            }
+        }
+        let tensors = SafeTensors::deserialize(bytes).map_err(|e| bad_file(&st_path, e.to_string()))?;
         let mut params = Vec::new();
         for (i, l) in meta.layers.iter().enumerate() {
             for (name, shape) in [

@@ -138,10 +138,23 @@ impl TrainConfig {
             NoiseConfig::Gaussian { sigma } if !(sigma.is_finite() && sigma >= 0.0) => {
                 bad("noise.sigma", sigma.to_string(), "a number >= 0")
             }
+            // The discretised process `x += theta (mu - x) dt + sigma sqrt(dt) N` stays
+            // bounded only while |1 - theta dt| <= 1: past theta dt = 2 it oscillates with a
+            // growing amplitude, and a non-finite dt makes every action NaN.
             NoiseConfig::OrnsteinUhlenbeck { sigma, theta, dt }
-                if !(sigma >= 0.0 && theta >= 0.0 && dt > 0.0 && sigma.is_finite() && theta.is_finite()) =>
+                if !(sigma >= 0.0
+                    && theta >= 0.0
+                    && dt > 0.0
+                    && sigma.is_finite()
+                    && theta.is_finite()
+                    && dt.is_finite()
+                    && theta * dt <= 2.0) =>
             {
-                bad("noise", format!("sigma {sigma}, theta {theta}, dt {dt}"), "sigma >= 0, theta >= 0, dt > 0")
+                bad(
+                    "noise",
+                    format!("sigma {sigma}, theta {theta}, dt {dt}"),
+                    "finite numbers with sigma >= 0, theta >= 0, dt > 0 and theta dt <= 2",
+                )
             }
             _ => Ok(()),
         }

@@ -47,6 +47,7 @@ fn save(dir: &Path, head: PolicyHead, seed: u64) {
         action_low: low,
         action_high: high,
         config: serde_json::json!({}),
+        weights_digest: None,
     };
     std::fs::create_dir_all(dir).unwrap();
     save_policy(&dir.join("policy"), &net, &meta).unwrap();

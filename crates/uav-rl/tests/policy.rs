@@ -69,6 +69,7 @@ fn meta(agent: &Td3) -> PolicyMeta {
         action_low: vec![-2.0],
         action_high: vec![2.0],
         config: serde_json::json!({"note": "test"}),
+        weights_digest: None,
     }
 }
 

@@ -16,6 +16,7 @@ pub mod config;
 pub mod error;
 pub mod eval;
 pub mod grid;
+pub mod inputs;
 pub mod lock;
 pub mod parallel;
 pub mod planner;

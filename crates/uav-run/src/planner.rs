@@ -18,6 +18,13 @@ fn input(e: PlannerError) -> RunError {
     if e.is_input_error() { RunError::usage(e.to_string()) } else { e.into() }
 }
 
+/// For files the user named to be read (a scenario, a trained planner): one that is
+/// missing, a directory or unreadable is bad input too (exit code 2), not a failure while
+/// running.
+fn named_input(e: PlannerError) -> RunError {
+    RunError::usage(e.to_string())
+}
+
 /// Parses `--reward`.
 pub fn reward_kind(name: &str) -> Result<RewardKind> {
     match name {
@@ -113,7 +120,7 @@ fn load_policy(kind: PlannerKind, policy: Option<&Path>) -> Result<Option<Traine
             "--planner {} needs --policy RUN_DIR (a directory written by `uav train planner`)",
             if kind == PlannerKind::Qlearning { "qlearning" } else { "pedestrian" }
         ))),
-        (_, Some(dir)) => Ok(Some(TrainedPlanner::load(dir).map_err(input)?)),
+        (_, Some(dir)) => Ok(Some(TrainedPlanner::load(dir).map_err(named_input)?)),
         (_, None) => Ok(None),
     }
 }
@@ -126,7 +133,7 @@ pub fn plan(spec: &str, planner: &str, policy: Option<&Path>, out: Option<&Path>
             "invalid value '{planner}' for '--planner' (accepted: qlearning, pedestrian, astar, apf): {e}"
         ))
     })?;
-    let scenario = scenario_from_spec(spec, &RandomScenarioConfig::default()).map_err(input)?;
+    let scenario = scenario_from_spec(spec, &RandomScenarioConfig::default()).map_err(named_input)?;
     let trained = load_policy(kind, policy)?;
     let mut p = make_planner(kind, trained.as_ref()).map_err(input)?;
     let result = fly(&scenario, p.as_mut());
@@ -144,7 +151,7 @@ pub fn eval_planner(run_dir: &Path, count: usize, seed: u64) -> Result<serde_jso
     if count == 0 {
         return Err(RunError::usage("invalid value '0' for '--count' (accepted: an integer >= 1)"));
     }
-    let trained = TrainedPlanner::load(run_dir).map_err(input)?;
+    let trained = TrainedPlanner::load(run_dir).map_err(named_input)?;
     let scenarios = random_scenarios(count, seed, &RandomScenarioConfig::default());
     Ok(evaluate_with_baselines(&[&trained], &scenarios).to_json())
 }

@@ -9,7 +9,8 @@
 //!                     the reason: a divergence, an I/O error)
 //!   metrics.csv       one row per training episode
 //!   evaluations.csv   one row per periodic deterministic evaluation
-//!   checkpoints/      step_<N>.ckpt (the whole training state) and `latest`
+//!   checkpoints/      step_<N>.ckpt (the whole training state), step_<N>.json (what it
+//!                     was written with: rows, config digest) and `latest`
 //!   policy.*          the trained policy
 //! ```
 
@@ -139,6 +140,13 @@ fn utc_stamp() -> String {
 /// Makes `dir` an empty, writable run directory (clearing it when `force`), so that a
 /// directory that cannot be written is reported before any training.
 pub fn prepare(dir: &Path, force: bool) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        // Never removed, even with --force: it is not a run directory.
+        return Err(RunError::usage(format!(
+            "'{}' is a file, not a run directory (choose another --out)",
+            dir.display()
+        )));
+    }
     if dir.exists() {
         let non_empty = std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(true);
         if non_empty && !force {
@@ -161,10 +169,21 @@ pub fn prepare(dir: &Path, force: bool) -> Result<()> {
     Ok(())
 }
 
-/// Writes `status.json` with `fields` (at least `status`).
+/// Writes `status.json` with `fields` (at least `status`): atomically, or when that fails
+/// (a full disk has no room for the temporary copy) over the existing file in place, whose
+/// block the file system already holds, so that a run that fails for want of space still
+/// says so.
 pub fn write_status(dir: &Path, fields: serde_json::Value) -> Result<()> {
-    uav_rl::policy::write_atomic(&dir.join("status.json"), fields.to_string().as_bytes())?;
-    Ok(())
+    let path = dir.join("status.json");
+    let text = fields.to_string();
+    let atomic = uav_rl::policy::write_atomic(&path, text.as_bytes());
+    let Err(e) = atomic else { return Ok(()) };
+    let in_place = OpenOptions::new().write(true).open(&path).and_then(|mut f| {
+        f.write_all(text.as_bytes())?;
+        f.set_len(text.len() as u64)?;
+        f.sync_all()
+    });
+    in_place.map_err(|_| RunError::from(e))
 }
 
 /// The `status` field of `dir/status.json` (empty when there is none).
@@ -205,25 +224,88 @@ pub fn latest_checkpoint(dir: &Path) -> Result<PathBuf> {
     Ok(path)
 }
 
-/// Saves checkpoint `bytes` of step `step` in `dir/checkpoints`, points `latest` at it and
-/// drops all but the newest [`KEEP_CHECKPOINTS`].
-pub fn save_checkpoint(dir: &Path, step: u64, bytes: &[u8]) -> Result<()> {
+/// What a checkpoint was written with, kept beside it as `step_<N>.json`, so that a resume
+/// can tell whether the run directory still agrees with it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CheckpointInfo {
+    /// The environment step of the checkpoint.
+    pub step: u64,
+    /// Rows of `metrics.csv` written when it was taken (one per finished episode).
+    pub episodes: u64,
+    /// Rows of `evaluations.csv` written when it was taken.
+    pub evaluations: u64,
+    /// [`config_digest`] of the `config.toml` the run was trained with.
+    pub config_digest: String,
+}
+
+/// The digest of a `config.toml`'s text, as [`CheckpointInfo::config_digest`] holds it.
+pub fn config_digest(text: &str) -> String {
+    format!("fnv1a64:{:016x}", uav_dynamics::digest::Digest::of_bytes(text.as_bytes()))
+}
+
+/// The [`CheckpointInfo`] beside checkpoint `ckpt`, when there is a readable one (runs
+/// written before it existed have none).
+pub fn checkpoint_info(ckpt: &Path) -> Option<CheckpointInfo> {
+    let text = std::fs::read_to_string(ckpt.with_extension("json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Saves checkpoint `bytes` of step `info.step` and its [`CheckpointInfo`] in
+/// `dir/checkpoints`, points `latest` at it and drops all but the newest
+/// [`KEEP_CHECKPOINTS`].
+pub fn save_checkpoint(dir: &Path, info: &CheckpointInfo, bytes: &[u8]) -> Result<()> {
     let ckdir = dir.join("checkpoints");
     crate::error::create_dir_all(&ckdir)?;
-    let name = format!("step_{step:010}.ckpt");
-    uav_rl::policy::write_atomic(&ckdir.join(&name), bytes)?;
+    let name = format!("step_{:010}.ckpt", info.step);
+    let ckpt = ckdir.join(&name);
+    uav_rl::policy::write_atomic(&ckpt, bytes)?;
+    uav_rl::policy::write_atomic(&ckpt.with_extension("json"), serde_json::to_string(info)?.as_bytes())?;
     uav_rl::policy::write_atomic(&ckdir.join("latest"), name.as_bytes())?;
-    if let Ok(entries) = std::fs::read_dir(&ckdir) {
-        let mut ckpts: Vec<PathBuf> = entries
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "ckpt"))
-            .collect();
-        ckpts.sort();
-        for old in ckpts.iter().rev().skip(KEEP_CHECKPOINTS) {
-            std::fs::remove_file(old).ok();
-        }
+    let mut ckpts = checkpoint_files(&ckdir);
+    ckpts.sort();
+    for old in ckpts.iter().rev().skip(KEEP_CHECKPOINTS) {
+        std::fs::remove_file(old).ok();
+        std::fs::remove_file(old.with_extension("json")).ok();
     }
     Ok(())
+}
+
+fn checkpoint_files(ckdir: &Path) -> Vec<PathBuf> {
+    match std::fs::read_dir(ckdir) {
+        Ok(entries) => entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "ckpt"))
+            .collect(),
+        Err(_) => Vec::new(),
+    }
+}
+
+/// The checkpoints a resume of `dir` may start from, best first: the one `latest` names,
+/// then the others kept, newest first (the fallbacks when a newer one is corrupt or ahead
+/// of the CSV files).
+pub fn resume_candidates(dir: &Path) -> Result<Vec<PathBuf>> {
+    let latest = latest_checkpoint(dir);
+    let mut others = checkpoint_files(&dir.join("checkpoints"));
+    others.sort();
+    others.reverse();
+    let mut out = Vec::new();
+    if let Ok(l) = &latest {
+        out.push(l.clone());
+    }
+    out.extend(others.into_iter().filter(|p| latest.as_ref().map_or(true, |l| l != p)));
+    if out.is_empty() {
+        return Err(latest.err().unwrap_or_else(|| RunError::usage(format!("{}: no checkpoint", dir.display()))));
+    }
+    Ok(out)
+}
+
+/// The complete data rows of a CSV (lines ended by a newline, after the header); 0 when
+/// there is no file.
+pub fn csv_rows(path: &Path) -> u64 {
+    match std::fs::read(path) {
+        Ok(bytes) => (bytes.iter().filter(|&&b| b == b'\n').count() as u64).saturating_sub(1),
+        Err(_) => 0,
+    }
 }
 
 /// Opens a CSV for appending rows (writing `header` first when it is new or not

@@ -271,9 +271,15 @@ fn toml_u64(v: u64) -> toml::Value {
 
 /// Reads a resolved `config.toml` back (for `--resume` and `uav eval`).
 pub fn load_resolved(path: &Path) -> Result<RunConfig> {
-    let table = read_table(path)?;
-    let name = path.display().to_string();
-    typed(table, &|_| name.clone())
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| RunError::usage(format!("cannot read config file '{}': {e}", path.display())))?;
+    from_resolved_text(&text, &path.display().to_string())
+}
+
+/// A resolved config from its text; `name` (the file) is what errors name.
+pub fn from_resolved_text(text: &str, name: &str) -> Result<RunConfig> {
+    let table = text.parse::<toml::Table>().map_err(|e| RunError::usage(format!("{name}: malformed TOML: {e}")))?;
+    typed(table, &|_| name.to_string())
 }
 
 fn read_table(path: &Path) -> Result<toml::Table> {
@@ -332,11 +338,12 @@ fn typed(mut table: toml::Table, source: &dyn Fn(&str) -> String) -> Result<RunC
             info.section.map(|s| format!(", [{s}]")).unwrap_or_default()
         )));
     }
-    let train: TrainConfig =
-        section(&mut table, "train", source)?.ok_or_else(|| RunError::usage("missing section [train]"))?;
+    let train: TrainConfig = section(&mut table, "train", source)?
+        .ok_or_else(|| RunError::usage(format!("{}: missing section [train]", source("train"))))?;
     train.validate().map_err(|e| RunError::usage(format!("{}: {e}", source("train"))))?;
-    let learner_value =
-        table.remove(section_name).ok_or_else(|| RunError::usage(format!("missing section [{section_name}]")))?;
+    let learner_value = table
+        .remove(section_name)
+        .ok_or_else(|| RunError::usage(format!("{}: missing section [{section_name}]", source(section_name))))?;
     let mut track = serde_path_to_error::Track::new();
     let learner = AlgoConfig::deserialize_section(
         section_name,
@@ -377,7 +384,7 @@ impl TaskVisitor for Typed<'_> {
         let source = self.source;
         let settings: T::Config = match T::SECTION {
             Some(name) => section(&mut self.table, name, source)?
-                .ok_or_else(|| RunError::usage(format!("missing section [{name}]")))?,
+                .ok_or_else(|| RunError::usage(format!("{}: missing section [{name}]", source(name))))?,
             None => T::Config::default(),
         };
         let sec = T::SECTION.unwrap_or(T::NAME);

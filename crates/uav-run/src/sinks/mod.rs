@@ -134,6 +134,16 @@ impl std::fmt::Debug for Recorder {
     }
 }
 
+/// A log file that cannot be opened: bad usage (a directory the user named that is not
+/// writable, exit 2), unless the disk is full, over quota or failing, which is a failure
+/// while running (exit 1) like the same error later in the run.
+fn open_error(what: &str, path: &Path, e: RunError) -> RunError {
+    let message = format!("cannot write {what} '{}': {e:#}", path.display());
+    // The libraries below report the operating system's error only as text.
+    let resource = ["(os error 28)", "(os error 122)", "(os error 5)"].iter().any(|code| message.contains(code));
+    if resource { RunError::failed(message) } else { RunError::usage(message) }
+}
+
 impl Recorder {
     /// A recorder that logs nothing (no files).
     pub fn none() -> Self {
@@ -162,14 +172,14 @@ impl Recorder {
         let (mcap_path, rrd_path) = log_paths(dir, stem);
         let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
         if cfg.mcap {
-            sinks.push(Box::new(mcap::McapSink::create(&mcap_path, meta).map_err(|e| {
-                RunError::usage(format!("cannot write the MCAP log '{}': {e:#}", mcap_path.display()))
-            })?));
+            let sink =
+                mcap::McapSink::create(&mcap_path, meta).map_err(|e| open_error("the MCAP log", &mcap_path, e))?;
+            sinks.push(Box::new(sink));
         }
         if cfg.rerun {
-            sinks.push(Box::new(rerun::RerunSink::create(&rrd_path, meta).map_err(|e| {
-                RunError::usage(format!("cannot write the Rerun recording '{}': {e:#}", rrd_path.display()))
-            })?));
+            let sink = rerun::RerunSink::create(&rrd_path, meta)
+                .map_err(|e| open_error("the Rerun recording", &rrd_path, e))?;
+            sinks.push(Box::new(sink));
         }
         Ok(Self::with_sinks(sinks, every, keep_trace))
     }

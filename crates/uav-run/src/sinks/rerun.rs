@@ -56,6 +56,10 @@ pub struct RerunSink {
 /// what a crash can lose to this many steps.
 const FLUSH_FRAMES: usize = 2_000;
 
+/// The longest the recording's close may take: writing out what is buffered (at most
+/// [`FLUSH_FRAMES`] steps and the chunk index) takes well under a second on a working disk.
+const CLOSE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(30);
+
 /// One body's buffered poses.
 struct PoseColumns {
     path: String,
@@ -299,10 +303,29 @@ impl Sink for RerunSink {
     }
 
     fn finish(&mut self) -> Result<()> {
-        if let Some(rec) = self.rec.take() {
-            rec.flush_blocking().map_err(|e| RunError::failed(format!("cannot finish the Rerun recording: {e}")))?;
+        let Some(rec) = self.rec.take() else { return Ok(()) };
+        // The recording is written by threads of the Rerun SDK, whose own flush and close
+        // wait without a bound: on a full disk or a stalled file system they would hold the
+        // run for ever. The close runs on a thread of its own and is waited for a bounded
+        // time; past it the run ends with an error and the thread is left to the process's
+        // exit.
+        let (done, wait) = std::sync::mpsc::channel();
+        let closer = std::thread::Builder::new().name("rerun-close".into()).spawn(move || {
+            let flushed = rec.flush_with_timeout(CLOSE_TIMEOUT);
+            drop(rec);
+            let _ = done.send(flushed);
+        });
+        if closer.is_err() {
+            return Err(RunError::failed("cannot finish the Rerun recording: no thread to close it"));
         }
-        Ok(())
+        match wait.recv_timeout(CLOSE_TIMEOUT + std::time::Duration::from_secs(5)) {
+            Ok(Ok(())) => Ok(()),
+            Ok(Err(e)) => Err(RunError::failed(format!("cannot finish the Rerun recording: {e}"))),
+            Err(_) => Err(RunError::failed(format!(
+                "cannot finish the Rerun recording: its file was not written within {} s (is the disk full or the file system stalled?)",
+                CLOSE_TIMEOUT.as_secs()
+            ))),
+        }
     }
 }
 

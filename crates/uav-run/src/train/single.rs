@@ -58,24 +58,69 @@ pub fn fresh_state<T: Task>(config: &RunConfig) -> Result<TrainState<T::Env>> {
     TrainState::new(agent, env, &setup.train, config.seed, rng).map_err(|e| RunError::from(e).as_usage())
 }
 
-/// Continues the run in `dir` from its newest checkpoint.
+/// Continues the run in `dir` from its newest usable checkpoint: one that reads back
+/// whole, was trained with the `config.toml` the directory holds, and whose rows
+/// `metrics.csv` and `evaluations.csv` still have. A newer checkpoint that is corrupt or
+/// ahead of the CSV files is passed over for the one before it, saying so.
 pub fn resume(dir: &Path, control: &Control) -> Result<TrainSummary> {
-    let config = config::load_resolved(&dir.join("config.toml"))?;
+    let config_path = dir.join("config.toml");
+    let config = config::load_resolved(&config_path)?;
+    let digest = rundir::config_digest(&crate::error::read_to_string(&config_path)?);
     // A complete run resumes too: its checkpoint is read (and checked), the loop has
     // nothing left to do.
-    let ckpt = rundir::latest_checkpoint(dir)?;
-    struct Resume<'a>(&'a Path, &'a Path, &'a RunConfig, &'a Control);
+    let candidates = rundir::resume_candidates(dir)?;
+    struct Resume<'a>(&'a Path, &'a [std::path::PathBuf], &'a RunConfig, &'a str, &'a Control);
     impl TaskVisitor for Resume<'_> {
         type Output = Result<TrainSummary>;
         fn visit<T: Task>(self) -> Self::Output {
-            let (dir, ckpt, config, control) = (self.0, self.1, self.2, self.3);
-            let state: TrainState<T::Env> = checkpoint::load(ckpt).map_err(|e| RunError::from(e).as_usage())?;
-            rundir::truncate_csv(&dir.join("metrics.csv"), state.episode as usize)?;
-            rundir::truncate_csv(&dir.join("evaluations.csv"), state.evaluations as usize)?;
-            run_loop(dir, config, state, control, true)
+            let (dir, candidates, config, digest, control) = (self.0, self.1, self.2, self.3, self.4);
+            let (metrics, evals) = (dir.join("metrics.csv"), dir.join("evaluations.csv"));
+            let mut passed_over = Vec::new();
+            for ckpt in candidates {
+                let name = ckpt.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_string();
+                let state: TrainState<T::Env> = match checkpoint::load(ckpt) {
+                    Ok(state) => state,
+                    Err(e) => {
+                        passed_over.push(format!("{e}"));
+                        continue;
+                    }
+                };
+                if let Some(info) = rundir::checkpoint_info(ckpt)
+                    && info.config_digest != digest
+                {
+                    return Err(RunError::usage(format!(
+                        "{}: changed since checkpoint {name} was written (its digest is {digest}, the run's {}); \
+                         a run resumes with the config it was trained with: restore the file, or start a new run",
+                        dir.join("config.toml").display(),
+                        info.config_digest
+                    )));
+                }
+                let (have_m, have_e) = (rundir::csv_rows(&metrics), rundir::csv_rows(&evals));
+                if have_m < state.episode || have_e < state.evaluations {
+                    passed_over.push(format!(
+                        "{name}: metrics.csv has {have_m} of its {} rows and evaluations.csv {have_e} of its {}",
+                        state.episode, state.evaluations
+                    ));
+                    continue;
+                }
+                if !passed_over.is_empty() {
+                    control.progress.note(&format!(
+                        "resuming from the older checkpoint {name}; passed over: {}",
+                        passed_over.join("; ")
+                    ));
+                }
+                rundir::truncate_csv(&metrics, state.episode as usize)?;
+                rundir::truncate_csv(&evals, state.evaluations as usize)?;
+                return run_loop(dir, config, state, control, true);
+            }
+            Err(RunError::usage(format!(
+                "{}: no checkpoint to resume from is usable: {}",
+                dir.display(),
+                passed_over.join("; ")
+            )))
         }
     }
-    registry::visit(&config.task, Resume(dir, &ckpt, &config, control))?
+    registry::visit(&config.task, Resume(dir, &candidates, &config, &digest, control))?
 }
 
 /// What a recording says about the run that wrote it.
@@ -108,6 +153,7 @@ pub fn policy_meta(config: &RunConfig, learner: &impl Learner, env: &impl Env) -
         action_low,
         action_high,
         config: serde_json::to_value(config).unwrap_or(serde_json::Value::Null),
+        weights_digest: None,
     }
 }
 
@@ -121,6 +167,8 @@ struct RunObserver<'a> {
     progress: TrainProgress,
     last_eval: Option<f64>,
     metric_names: Vec<&'static str>,
+    /// Of the `config.toml` the run trains with, for each checkpoint's record.
+    config_digest: String,
 }
 
 fn io(path: &Path, e: std::io::Error) -> RlError {
@@ -183,7 +231,13 @@ impl<E: Env + Clone + Serialize> TrainObserver<E> for RunObserver<'_> {
         self.metrics.flush().map_err(|e| io(&self.dir.join("metrics.csv"), e))?;
         self.evals.flush().map_err(|e| io(&self.dir.join("evaluations.csv"), e))?;
         let bytes = checkpoint::encode(state)?;
-        rundir::save_checkpoint(self.dir, state.step, &bytes).map_err(|e| sink_error(self.dir, e))?;
+        let info = rundir::CheckpointInfo {
+            step: state.step,
+            episodes: state.episode,
+            evaluations: state.evaluations,
+            config_digest: self.config_digest.clone(),
+        };
+        rundir::save_checkpoint(self.dir, &info, &bytes).map_err(|e| sink_error(self.dir, e))?;
         save_policy(
             &self.dir.join("policy"),
             state.agent.actor(),
@@ -196,6 +250,13 @@ impl<E: Env + Clone + Serialize> TrainObserver<E> for RunObserver<'_> {
         self.progress.step(state.step);
         self.control.stop.is_stopped()
     }
+}
+
+/// Marks the run in `dir` failed at `step` with `e` as the reason (as far as the disk
+/// allows) and gives `e` back.
+fn failed(dir: &Path, step: u64, e: RunError) -> RunError {
+    let _ = rundir::write_status(dir, serde_json::json!({ "status": "failed", "step": step, "reason": e.to_string() }));
+    e
 }
 
 /// Trains `state` to the end of `config`'s budget (or until stopped) in `dir`: metrics,
@@ -230,37 +291,39 @@ pub fn run_loop<E: Env + Clone + Serialize>(
         progress: TrainProgress::new(control, state.step, state.episode, &config.train),
         last_eval: None,
         metric_names: names,
+        config_digest: rundir::config_digest(&crate::error::read_to_string(&dir.join("config.toml"))?),
     };
     let result = trainer::train(&mut state, &config.train, &mut observer);
     // Whatever happened, the logs are closed with their indexes, so what was recorded
     // stays readable.
     let closed = observer.recorder.finish();
     observer.progress.finish();
-    let complete = match result {
+    let metrics_path = dir.join("metrics.csv");
+    let evals_path = dir.join("evaluations.csv");
+    let ended = result.map_err(RunError::from).and_then(|complete| {
+        closed?;
+        observer.metrics.flush().map_err(|e| RunError::io(&metrics_path, e))?;
+        observer.evals.flush().map_err(|e| RunError::io(&evals_path, e))?;
+        Ok(complete)
+    });
+    let final_mean_return = observer.last_eval;
+    let complete = match ended {
         Ok(complete) => complete,
         Err(e) => {
             // What was recorded up to the fault stays: the rows, the logs, the last
             // checkpoint (from before it); the status says why the run ended.
             let _ = observer.metrics.flush();
             let _ = observer.evals.flush();
-            let reason = e.to_string();
-            let _ = rundir::write_status(
-                dir,
-                serde_json::json!({ "status": "failed", "step": state.step, "reason": reason }),
-            );
-            return Err(e.into());
+            return Err(failed(dir, state.step, e));
         }
     };
-    closed?;
-    observer.metrics.flush().map_err(|e| RunError::io(&dir.join("metrics.csv"), e))?;
-    observer.evals.flush().map_err(|e| RunError::io(&dir.join("evaluations.csv"), e))?;
-    let final_mean_return = observer.last_eval;
     drop(observer);
     if config.log.plots {
-        crate::run_plots::learning_curves(dir)?;
+        crate::run_plots::learning_curves(dir).map_err(|e| failed(dir, state.step, e))?;
     }
     let status = if complete { "complete" } else { "interrupted" };
-    rundir::write_status(dir, serde_json::json!({ "status": status, "step": state.step }))?;
+    rundir::write_status(dir, serde_json::json!({ "status": status, "step": state.step }))
+        .map_err(|e| failed(dir, state.step, e))?;
     Ok(TrainSummary {
         run_dir: dir.to_path_buf(),
         complete,

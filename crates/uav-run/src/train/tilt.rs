@@ -172,6 +172,7 @@ fn clone_stage<T: Task>(dir: &Path, c: &RunConfig, plan: &tilt::TiltConfig) -> R
         action_low,
         action_high,
         config: serde_json::to_value(c).unwrap_or(serde_json::Value::Null),
+        weights_digest: None,
     };
     save_policy(&dir.join("policy"), &cloned.actor, &meta)?;
     rundir::write_status(dir, serde_json::json!({ "status": "complete", "step": 0 }))

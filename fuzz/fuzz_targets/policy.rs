@@ -1,0 +1,6 @@
+//! Fuzzes `uav_run::inputs::policy`: any input may be refused, none may panic.
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    let _ = uav_run::inputs::policy(data);
+});
