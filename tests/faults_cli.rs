@@ -79,6 +79,9 @@ struct Tmpfs {
 impl Tmpfs {
     /// Mounts one of `size` (`mount`'s syntax: `512k`), or says why it cannot.
     fn mount(name: &str, size: &str) -> Option<Self> {
+        // One left mounted by a run of the tests that was killed goes first.
+        let stale = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("faults_cli").join(name);
+        let _ = Command::new("umount").args(["-l", s(&stale)]).stderr(Stdio::null()).status();
         let dir = scratch(name);
         let out = Command::new("mount")
             .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs", s(&dir)])

@@ -170,6 +170,10 @@ impl Policy {
         let stem = if path.is_dir() { path.join("policy") } else { path.to_path_buf() };
         let (st_path, json_path) = policy_paths(&stem);
         let json = std::fs::read(&json_path).map_err(|e| io_err(&json_path, e))?;
+        // A broken sidecar is reported as such, before a missing weights file.
+        if let Err(e) = serde_json::from_slice::<PolicyMeta>(&json) {
+            return Err(bad_file(&json_path, e.to_string()));
+        }
         let bytes = std::fs::read(&st_path).map_err(|e| io_err(&st_path, e))?;
         Self::from_bytes(&json, &bytes, &json_path, &st_path)
     }

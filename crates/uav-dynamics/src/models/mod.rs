@@ -7,3 +7,4 @@ pub mod formation;
 pub mod platform;
 pub mod quadrotor;
 pub mod quadrotor_params;
+pub mod stuck_rudder_trim;
