@@ -82,6 +82,9 @@ def test_training_releases_the_gil(tmp_path):
 CHILD = textwrap.dedent(
     """
     import os, signal, sys, time
+    # A process started in the background by a non-interactive shell inherits SIGINT
+    # ignored, and Python then installs no handler: Ctrl-C is what this test is about.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     import uav
     try:
         uav.train("pendulum", "td3", seed=0, steps=10_000_000, out=sys.argv[1],
