@@ -127,4 +127,5 @@ def train_planner(
     seed: int = 0,
     out: str | None = None,
     force: bool = False,
+    curriculum: str = "thesis",
 ) -> dict[str, Any]: ...

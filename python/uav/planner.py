@@ -46,7 +46,10 @@ def train(
     seed: int = 0,
     out: str | Path | None = None,
     force: bool = False,
+    curriculum: str = "thesis",
 ) -> dict[str, Any]:
     """Trains a Q-learning planner (``reward`` ``basic`` or ``pedestrian``) as
-    ``uav train planner`` does; returns its summary (``run_dir`` among it)."""
-    return _uav.train_planner(reward, episodes_per_phase, seed, None if out is None else str(out), force)
+    ``uav train planner`` does; returns its summary (``run_dir`` among it).
+    ``curriculum`` is ``thesis`` (the thesis's phases) or ``families`` (those, then
+    phases on sparse, dense and city worlds)."""
+    return _uav.train_planner(reward, episodes_per_phase, seed, None if out is None else str(out), force, curriculum)

@@ -74,16 +74,29 @@ struct Lattice {
     static_clearance: Vec<f32>,
     fixed: Vec<Obstacle>,
     radius: f64,
+    /// The fixed obstacles that can come within `CAP_STEPS` steps of some node of each
+    /// cell of `CELL` x `CELL` x `CELL` nodes, computed when a cell is first needed.
+    cells: Vec<Option<Box<[u32]>>>,
+    cn: [i64; 3],
 }
 
+/// Nodes per side of a cell of the obstacle lists.
+const CELL: i64 = 4;
+/// Node clearances are kept up to this many steps: an edge is at most `sqrt 3` steps long,
+/// so nothing farther can touch it or decide whether it is free.
+const CAP_STEPS: f64 = 2.0;
+
 impl Lattice {
-    fn new(s: &Scenario, world: &World) -> Self {
+    /// The lattice of `s`; `margin` (m) is added to the UAV radius in every clearance
+    /// test, not to the bounds, so the nodes are the same with any margin.
+    fn new(s: &Scenario, world: &World, margin: f64) -> Self {
         let step = s.step_length();
         let r = s.uav_radius;
         let lo: [i64; 3] = std::array::from_fn(|i| ((s.bounds.min[i] + r - s.start[i]) / step).ceil() as i64);
         let hi: [i64; 3] = std::array::from_fn(|i| ((s.bounds.max[i] - r - s.start[i]) / step).floor() as i64);
-        let n = std::array::from_fn(|i| (hi[i] - lo[i] + 1).max(1));
+        let n: [i64; 3] = std::array::from_fn(|i| (hi[i] - lo[i] + 1).max(1));
         let count = (n[0] * n[1] * n[2]) as usize;
+        let cn: [i64; 3] = std::array::from_fn(|i| (n[i] + CELL - 1) / CELL);
         Self {
             origin: s.start,
             step,
@@ -91,8 +104,26 @@ impl Lattice {
             n,
             static_clearance: vec![f32::NAN; count],
             fixed: world.obstacles.iter().filter(|o| !o.is_moving()).cloned().collect(),
-            radius: r,
+            radius: r + margin,
+            cells: vec![None; (cn[0] * cn[1] * cn[2]) as usize],
+            cn,
         }
+    }
+
+    /// The indices of the fixed obstacles that can come within `CAP_STEPS` steps of the UAV
+    /// surface at a node of the cell of `c`.
+    fn near(&mut self, c: [i64; 3]) -> usize {
+        let k: [i64; 3] = std::array::from_fn(|i| ((c[i] - self.lo[i]) / CELL).clamp(0, self.cn[i] - 1));
+        let idx = ((k[0] * self.cn[1] + k[1]) * self.cn[2] + k[2]) as usize;
+        if self.cells[idx].is_none() {
+            let half = (CELL - 1) as f64 / 2.0;
+            let centre = self.pos(std::array::from_fn(|i| self.lo[i] + k[i] * CELL)) + Vec3::splat(half * self.step);
+            let reach = 3f64.sqrt() * half * self.step + self.radius + CAP_STEPS * self.step;
+            let list: Vec<u32> =
+                (0..self.fixed.len()).filter(|&i| self.fixed[i].distance(centre) <= reach).map(|i| i as u32).collect();
+            self.cells[idx] = Some(list.into_boxed_slice());
+        }
+        idx
     }
 
     fn len(&self) -> usize {
@@ -131,9 +162,15 @@ impl Lattice {
         if !c.is_nan() {
             return c as f64;
         }
-        let p = self.pos(self.coords(id));
-        let d = self.fixed.iter().map(|o| o.distance(p)).fold(f64::INFINITY, f64::min) - self.radius;
-        self.static_clearance[id as usize] = d.min(f32::MAX as f64) as f32;
+        let c = self.coords(id);
+        let p = self.pos(c);
+        let cap = CAP_STEPS * self.step;
+        let radius = self.radius;
+        let cell = self.near(c);
+        let near = self.cells[cell].as_deref().unwrap_or(&[]);
+        // Capped: an obstacle not listed is farther than the cap from every node of the cell.
+        let d = near.iter().map(|&i| self.fixed[i as usize].distance(p) - radius).fold(cap, f64::min);
+        self.static_clearance[id as usize] = d as f32;
         d
     }
 
@@ -157,8 +194,11 @@ impl Lattice {
         }
         let ball = Ball::new(self.radius);
         let opts = ShapeCastOptions::with_max_time_of_impact(1.0);
-        self.fixed.iter().all(|o| {
-            o.distance(pa) - self.radius > len
+        let radius = self.radius;
+        let cell = self.near(self.coords(a));
+        let near = self.cells[cell].as_deref().unwrap_or(&[]);
+        near.iter().map(|&i| &self.fixed[i as usize]).all(|o| {
+            o.distance(pa) - radius > len
                 || cast_shapes(
                     &Pose::from_translation(pa),
                     pb - pa,
@@ -183,6 +223,8 @@ fn segment_point_distance(a: Vec3, b: Vec3, p: Vec3) -> f64 {
 /// The A* baseline planner.
 #[derive(Debug, Clone)]
 pub struct AStar {
+    /// Extra clearance from the fixed obstacles every node and edge must keep, m. Default 0.
+    pub margin: f64,
     /// When to plan again. Default [`Replan::EveryStep`], as the baseline is specified: it replans around the moving spheres' current positions at every step.
     pub replan: Replan,
     lattice: Lattice,
@@ -205,6 +247,7 @@ impl AStar {
     /// A planner with the given replanning policy.
     pub fn new(replan: Replan) -> Self {
         Self {
+            margin: 0.0,
             replan,
             lattice: Lattice::default(),
             plan: Vec::new(),
@@ -230,28 +273,16 @@ impl AStar {
             self.generation = 1;
         }
         let lat = &self.lattice;
-        // The flight ends at any node within `tol` of the goal: the heuristic is the
-        // lattice distance to the nearest of them, admissible and consistent.
-        let gc = lat.lattice_of(goal);
-        let reach = (tol / lat.step).ceil() as i64 + 1;
-        let mut targets = Vec::new();
-        for dx in -reach..=reach {
-            for dy in -reach..=reach {
-                for dz in -reach..=reach {
-                    let t = [gc[0] + dx, gc[1] + dy, gc[2] + dz];
-                    if goal_reached(lat.pos(t), goal, tol) {
-                        targets.push(t);
-                    }
-                }
-            }
-        }
+        // The flight ends at any node within `tol` of the goal on every axis: a box of
+        // lattice nodes. The heuristic is the lattice distance to its nearest node, the
+        // per-axis distances to the box's intervals (the 26-connected distance grows with
+        // each of them), admissible and consistent.
+        let lo_t: [i64; 3] = std::array::from_fn(|i| ((goal[i] - tol - lat.origin[i]) / lat.step).ceil() as i64);
+        let hi_t: [i64; 3] = std::array::from_fn(|i| ((goal[i] + tol - lat.origin[i]) / lat.step).floor() as i64);
         let step = lat.step;
         let h = move |c: [i64; 3]| {
-            targets
-                .iter()
-                .map(|t| lattice_distance([t[0] - c[0], t[1] - c[1], t[2] - c[2]]))
-                .fold(f64::INFINITY, f64::min)
-                * step
+            let d: [i64; 3] = std::array::from_fn(|i| (lo_t[i] - c[i]).max(c[i] - hi_t[i]).max(0));
+            lattice_distance(d) * step
         };
         let mut open = BinaryHeap::new();
         self.g[from as usize] = 0.0;
@@ -310,13 +341,51 @@ impl AStar {
     }
 }
 
+impl AStar {
+    /// A shortest route from `from` to the goal around the fixed obstacles only (the moving
+    /// ones are ignored), as lattice positions after `from`; `None` when there is none or
+    /// `from` is not a free lattice node. [`Planner::begin`] must have been called.
+    pub fn static_route_from(&mut self, scenario: &Scenario, from: Vec3) -> Option<Vec<Vec3>> {
+        let here = self.lattice.id(self.lattice.lattice_of(from))?;
+        let ids = self.search(here, scenario.goal, scenario.goal_tolerance(), &[])?;
+        Some(ids.into_iter().map(|n| self.lattice.pos(self.lattice.coords(n))).collect())
+    }
+
+    /// Whether action `a` from the lattice position `pos` keeps the UAV sphere (plus the
+    /// margin) clear of the fixed obstacles and inside the lattice.
+    pub fn move_clear_of_fixed(&mut self, pos: Vec3, a: usize) -> bool {
+        let c = self.lattice.lattice_of(pos);
+        let d = ACTIONS[a];
+        let (Some(here), Some(nb)) =
+            (self.lattice.id(c), self.lattice.id([c[0] + d[0] as i64, c[1] + d[1] as i64, c[2] + d[2] as i64]))
+        else {
+            return false;
+        };
+        self.lattice.edge_free(here, nb, length_in_steps(a) * self.lattice.step, &[])
+    }
+
+    /// Nodes in the lattice (its memory is about 20 bytes per node).
+    pub fn lattice_nodes(&self) -> usize {
+        self.lattice.len()
+    }
+}
+
+/// A shortest lattice route from the start to the goal of `scenario` around its fixed
+/// obstacles, keeping `margin` metres more than the UAV radius from them; `None` when there
+/// is none.
+pub fn static_route(scenario: &Scenario, margin: f64) -> Option<Vec<Vec3>> {
+    let mut a = AStar { margin, ..AStar::new(Replan::WhenBlocked) };
+    a.begin(scenario, &scenario.world());
+    a.static_route_from(scenario, scenario.start)
+}
+
 impl Planner for AStar {
     fn name(&self) -> &str {
         "astar"
     }
 
     fn begin(&mut self, scenario: &Scenario, world: &World) {
-        self.lattice = Lattice::new(scenario, world);
+        self.lattice = Lattice::new(scenario, world, self.margin);
         let n = self.lattice.len();
         self.g = vec![0.0; n];
         self.parent = vec![0; n];

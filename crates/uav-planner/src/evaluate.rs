@@ -3,12 +3,18 @@
 
 use serde::Serialize;
 
+use std::sync::Arc;
+
 use crate::Scenario;
 use crate::apf::Apf;
 use crate::astar::AStar;
 use crate::builtin::{N_BUILTIN, builtin};
 use crate::error::{PlannerError, Result};
+use crate::family::{FAMILY_NAMES, Family, family_scenario};
+use crate::flight::CollisionKind;
 use crate::flight::{FlightResult, Planner, fly};
+use crate::guided::{Guided, GuidedConfig};
+use crate::qplanner::{DecisionConfig, QPlanner};
 use crate::random::{RandomScenarioConfig, random};
 use crate::trained::TrainedPlanner;
 
@@ -20,11 +26,22 @@ pub enum PlannerKind {
     Qlearning,
     /// The pedestrian planner (section 3.2), trained with eqs. 3.10-3.15.
     Pedestrian,
+    /// The Q-learning planner with Algorithm 1's decision as printed
+    /// ([`crate::qplanner::DecisionConfig::thesis`]).
+    QlearningThesis,
+    /// The pedestrian planner with Algorithm 2's decision as printed.
+    PedestrianThesis,
     /// The A* baseline.
     Astar,
     /// The potential field baseline.
     Apf,
+    /// The guided planner ([`crate::guided`]): a global route over the fixed obstacles and
+    /// the pedestrian table as its local layer.
+    Guided,
 }
+
+/// The planner names `--planner` accepts.
+pub const PLANNER_NAMES: &str = "qlearning, pedestrian, qlearning-thesis, pedestrian-thesis, guided, astar, apf";
 
 impl std::str::FromStr for PlannerKind {
     type Err = PlannerError;
@@ -34,10 +51,13 @@ impl std::str::FromStr for PlannerKind {
             "pedestrian" => Ok(Self::Pedestrian),
             "astar" => Ok(Self::Astar),
             "apf" => Ok(Self::Apf),
+            "guided" => Ok(Self::Guided),
+            "qlearning-thesis" => Ok(Self::QlearningThesis),
+            "pedestrian-thesis" => Ok(Self::PedestrianThesis),
             _ => Err(PlannerError::InvalidConfig {
                 key: "planner".into(),
                 value: s.into(),
-                accepted: "qlearning, pedestrian, astar, apf".into(),
+                accepted: PLANNER_NAMES.into(),
             }),
         }
     }
@@ -46,7 +66,7 @@ impl std::str::FromStr for PlannerKind {
 /// A planner of `kind`; the learned ones fly `policy`, which must exist and have been
 /// trained with the matching reward.
 pub fn make_planner(kind: PlannerKind, policy: Option<&TrainedPlanner>) -> Result<Box<dyn Planner>> {
-    let learned = |want: &str| -> Result<Box<dyn Planner>> {
+    let learned = |want: &str, decision: DecisionConfig| -> Result<Box<dyn Planner>> {
         let p = policy.ok_or_else(|| PlannerError::InvalidConfig {
             key: "policy".into(),
             value: "none".into(),
@@ -62,19 +82,63 @@ pub fn make_planner(kind: PlannerKind, policy: Option<&TrainedPlanner>) -> Resul
                 accepted: format!("a {want} table"),
             });
         }
-        Ok(Box::new(p.planner()))
+        let name = if decision == DecisionConfig::thesis() { format!("{want}-thesis") } else { want.to_string() };
+        Ok(Box::new(QPlanner::new(name, Arc::clone(&p.table)).with_decision(decision)))
     };
     match kind {
-        PlannerKind::Qlearning => learned("qlearning"),
-        PlannerKind::Pedestrian => learned("pedestrian"),
+        PlannerKind::Qlearning => learned("qlearning", DecisionConfig::default()),
+        PlannerKind::Pedestrian => learned("pedestrian", DecisionConfig::default()),
+        PlannerKind::QlearningThesis => learned("qlearning", DecisionConfig::thesis()),
+        PlannerKind::PedestrianThesis => learned("pedestrian", DecisionConfig::thesis()),
         PlannerKind::Astar => Ok(Box::new(AStar::default())),
         PlannerKind::Apf => Ok(Box::new(Apf::default())),
+        PlannerKind::Guided => {
+            let p = policy.ok_or_else(|| PlannerError::InvalidConfig {
+                key: "policy".into(),
+                value: "none".into(),
+                accepted: "a run directory trained with --reward pedestrian (the local layer)".into(),
+            })?;
+            Ok(Box::new(Guided::new(Arc::clone(&p.table), GuidedConfig::default())))
+        }
+    }
+}
+
+impl PlannerKind {
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Qlearning => "qlearning",
+            Self::Pedestrian => "pedestrian",
+            Self::Astar => "astar",
+            Self::Apf => "apf",
+            Self::Guided => "guided",
+            Self::QlearningThesis => "qlearning-thesis",
+            Self::PedestrianThesis => "pedestrian-thesis",
+        }
+    }
+
+    /// Whether it flies a trained table.
+    pub fn needs_policy(self) -> bool {
+        !matches!(self, Self::Astar | Self::Apf)
     }
 }
 
 /// The scenario named on the command line: `builtin:N`, `random:SEED` (drawn with
-/// `random_cfg`) or a JSON file's path.
+/// `random_cfg`), `random:FAMILY:SEED` (a world of [`Family`]) or a JSON file's path.
 pub fn scenario_from_spec(spec: &str, random_cfg: &RandomScenarioConfig) -> Result<Scenario> {
+    if let Some((family, seed)) = spec.strip_prefix("random:").and_then(|r| r.split_once(':')) {
+        let family: Family = family.parse().map_err(|_| PlannerError::InvalidConfig {
+            key: "scenario".into(),
+            value: spec.into(),
+            accepted: format!("random:FAMILY:SEED with FAMILY one of {FAMILY_NAMES}"),
+        })?;
+        let seed = seed.parse::<u64>().map_err(|_| PlannerError::InvalidConfig {
+            key: "scenario".into(),
+            value: spec.into(),
+            accepted: "random:FAMILY:SEED with an unsigned integer seed".into(),
+        })?;
+        return Ok(family_scenario(family, seed));
+    }
     if let Some(n) = spec.strip_prefix("builtin:") {
         let n = n.parse::<usize>().map_err(|_| PlannerError::InvalidConfig {
             key: "scenario".into(),
@@ -99,6 +163,11 @@ pub fn random_scenarios(count: usize, seed: u64, cfg: &RandomScenarioConfig) -> 
     (0..count as u64).map(|i| random(seed.wrapping_add(i), cfg)).collect()
 }
 
+/// `count` worlds of `family`, the `i`-th `random:FAMILY:(seed + i)`.
+pub fn family_scenarios(family: Family, count: usize, seed: u64) -> Vec<Scenario> {
+    (0..count as u64).map(|i| family_scenario(family, seed.wrapping_add(i))).collect()
+}
+
 /// One planner's aggregate over a set of scenarios.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlannerSummary {
@@ -112,6 +181,21 @@ pub struct PlannerSummary {
     pub collision_rate: f64,
     /// Fraction that timed out.
     pub timeout_rate: f64,
+    /// Flights that reached the goal.
+    pub successes: usize,
+    /// Flights that hit a fixed obstacle.
+    pub collisions_fixed: usize,
+    /// Flights that hit a moving sphere.
+    pub collisions_moving: usize,
+    /// Flights that left the bounds.
+    pub collisions_bounds: usize,
+    /// Flights that ran out of steps.
+    pub timeouts: usize,
+    /// Timed-out flights that looped: at least a quarter of their steps ended on a
+    /// position visited before.
+    pub timeouts_looping: usize,
+    /// Mean revisits (steps ending on a position visited before) of the timed-out flights.
+    pub mean_timeout_revisits: f64,
     /// Mean path length of the successful flights, m.
     pub mean_path_length_m: f64,
     /// Mean path length relative to A*'s: the sum of this planner's path lengths over the
@@ -128,8 +212,17 @@ pub struct PlannerSummary {
     pub mean_min_clearance_m: f64,
     /// Mean steps of the successful flights.
     pub mean_steps: f64,
-    /// Mean decision time per step over all flights, microseconds.
+    /// Mean decision time over every step of every flight, microseconds.
     pub mean_decision_us: f64,
+    /// The 99th percentile of the decision times of every step of every flight,
+    /// microseconds.
+    pub p99_decision_us: f64,
+    /// Global routes computed (planners with a global layer; 0 for the others).
+    pub routes: usize,
+    /// Mean wall-clock time of a global route, ms (NaN without routes).
+    pub mean_route_ms: f64,
+    /// The 99th percentile of the global route times, ms (NaN without routes).
+    pub p99_route_ms: f64,
 }
 
 /// The flights of several planners over the same scenarios.
@@ -147,6 +240,16 @@ impl Evaluation {
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::json!({ "planners": self.summaries })
     }
+}
+
+/// The `q`-quantile (nearest rank) of `xs`, NaN when empty.
+fn quantile(mut xs: Vec<f64>, q: f64) -> f64 {
+    if xs.is_empty() {
+        return f64::NAN;
+    }
+    xs.sort_by(f64::total_cmp);
+    let k = ((q * xs.len() as f64).ceil() as usize).clamp(1, xs.len()) - 1;
+    xs[k]
 }
 
 fn mean(xs: impl Iterator<Item = f64>) -> f64 {
@@ -170,7 +273,64 @@ pub fn evaluate(planners: &mut [Box<dyn Planner>], scenarios: &[Scenario]) -> Ev
                 .collect()
         })
         .collect();
-    let astar = planners.iter().position(|p| p.name() == "astar");
+    summarise(results)
+}
+
+/// A planner made afresh for each thread of [`evaluate_parallel`].
+pub type PlannerFactory<'a> = &'a (dyn Fn() -> Box<dyn Planner> + Sync);
+
+/// As [`evaluate`], over `threads` threads: each planner made by its factory once per
+/// thread, the scenarios dealt out in contiguous blocks. Each flight depends only on its
+/// scenario (every planner starts it afresh in [`Planner::begin`]), so the results are the
+/// same, flight for flight, on any number of threads (only the timings differ).
+/// `progress` is called with the flights done so far after each one.
+pub fn evaluate_parallel(
+    factories: &[PlannerFactory<'_>],
+    scenarios: &[Scenario],
+    threads: usize,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Evaluation {
+    let threads = threads.clamp(1, scenarios.len().max(1));
+    let per = scenarios.len().div_ceil(threads);
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let blocks: Vec<Vec<Vec<FlightResult>>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = scenarios
+            .chunks(per.max(1))
+            .map(|block| {
+                let done = &done;
+                scope.spawn(move || {
+                    factories
+                        .iter()
+                        .map(|make| {
+                            let mut p = make();
+                            block
+                                .iter()
+                                .map(|s| {
+                                    let mut r = fly(s, p.as_mut());
+                                    r.path = Vec::new();
+                                    progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+                                    r
+                                })
+                                .collect()
+                        })
+                        .collect()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().expect("a planner thread panicked")).collect()
+    });
+    let mut results: Vec<Vec<FlightResult>> = vec![Vec::with_capacity(scenarios.len()); factories.len()];
+    for block in blocks {
+        for (p, rs) in block.into_iter().enumerate() {
+            results[p].extend(rs);
+        }
+    }
+    summarise(results)
+}
+
+/// The summaries of `results[p][s]` (planner `p`, scenario `s`).
+pub fn summarise(results: Vec<Vec<FlightResult>>) -> Evaluation {
+    let astar = results.iter().position(|rs| rs.first().is_some_and(|r| r.planner == "astar"));
     let summaries = results
         .iter()
         .map(|rs| {
@@ -188,12 +348,22 @@ pub fn evaluate(planners: &mut [Box<dyn Planner>], scenarios: &[Scenario]) -> Ev
             let mut ratios: Vec<f64> = pairs.iter().map(|(r, b)| r / b).collect();
             ratios.sort_by(f64::total_cmp);
             let (sum, sum_astar) = pairs.iter().fold((0.0, 0.0), |(x, y), (r, b)| (x + r, y + b));
+            let hits = |k: CollisionKind| rs.iter().filter(|r| r.collision == Some(k)).count();
+            let timeouts = || rs.iter().filter(|r| r.timed_out);
+            let routes: Vec<f64> = rs.iter().flat_map(|r| r.route_ms.iter().copied()).collect();
             PlannerSummary {
                 planner: rs.first().map(|r| r.planner.clone()).unwrap_or_default(),
                 scenarios: rs.len(),
                 success_rate: ok().count() as f64 / n,
                 collision_rate: rs.iter().filter(|r| r.collided).count() as f64 / n,
                 timeout_rate: rs.iter().filter(|r| r.timed_out).count() as f64 / n,
+                successes: ok().count(),
+                collisions_fixed: hits(CollisionKind::Fixed),
+                collisions_moving: hits(CollisionKind::Moving),
+                collisions_bounds: hits(CollisionKind::Bounds),
+                timeouts: timeouts().count(),
+                timeouts_looping: timeouts().filter(|r| 4 * r.revisits >= r.steps).count(),
+                mean_timeout_revisits: mean(timeouts().map(|r| r.revisits as f64)),
                 mean_path_length_m: mean(ok().map(|r| r.path_length_m)),
                 path_length_vs_astar: if pairs.is_empty() { f64::NAN } else { sum / sum_astar },
                 mean_path_ratio_vs_astar: mean(ratios.iter().copied()),
@@ -201,7 +371,14 @@ pub fn evaluate(planners: &mut [Box<dyn Planner>], scenarios: &[Scenario]) -> Ev
                 ratio_scenarios: ratios.len(),
                 mean_min_clearance_m: mean(ok().map(|r| r.min_clearance_m)),
                 mean_steps: mean(ok().map(|r| r.steps as f64)),
-                mean_decision_us: mean(rs.iter().map(|r| r.mean_decision_us)),
+                mean_decision_us: mean(rs.iter().flat_map(|r| r.decision_us.iter().map(|&t| f64::from(t)))),
+                p99_decision_us: quantile(
+                    rs.iter().flat_map(|r| r.decision_us.iter().map(|&t| f64::from(t))).collect(),
+                    0.99,
+                ),
+                mean_route_ms: mean(routes.iter().copied()),
+                routes: routes.len(),
+                p99_route_ms: quantile(routes, 0.99),
             }
         })
         .collect();

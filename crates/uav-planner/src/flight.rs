@@ -20,6 +20,25 @@ pub trait Planner {
 
     /// The move to make from `pos`, given the world now.
     fn decide(&mut self, scenario: &Scenario, world: &World, pos: Vec3) -> usize;
+
+    /// The wall-clock times of the global routes computed in the current flight, ms
+    /// (planners with a global layer; empty for the others). [`fly`] counts a route
+    /// computed during a decision here and not in the decision's time.
+    fn route_times_ms(&self) -> &[f64] {
+        &[]
+    }
+}
+
+/// What a flight ran into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CollisionKind {
+    /// A fixed obstacle.
+    Fixed,
+    /// A moving sphere.
+    Moving,
+    /// The bounds.
+    Bounds,
 }
 
 /// Which moves keep the UAV sphere inside the bounds (the geofence every planner knows).
@@ -61,18 +80,33 @@ pub struct FlightResult {
     pub min_clearance_m: f64,
     /// Steps flown.
     pub steps: u32,
-    /// Mean wall-clock time of one decision (sensing plus choice), microseconds.
+    /// Mean wall-clock time of one decision (sensing plus choice; a global route computed
+    /// meanwhile is counted in `route_ms` instead), microseconds.
     pub mean_decision_us: f64,
+    /// What the flight collided with, if it did.
+    pub collision: Option<CollisionKind>,
+    /// Steps that ended on a lattice position visited before in the flight: 0 for a flight
+    /// that never turns back, large for one that loops.
+    pub revisits: u32,
+    /// Every decision's wall-clock time, microseconds (for percentiles; not serialised).
+    #[serde(skip)]
+    pub decision_us: Vec<f32>,
+    /// The wall-clock time of each global route the planner computed, ms.
+    #[serde(skip)]
+    pub route_ms: Vec<f64>,
 }
 
 impl FlightResult {
-    /// The summary object of the command line's `--json`: success, collided, timed_out,
-    /// path_length_m, min_clearance_m, steps, mean_decision_us.
+    /// The summary object of the command line's `--json`: success, collided, collision
+    /// (`fixed`, `moving`, `bounds` or null), timed_out, revisits, path_length_m,
+    /// min_clearance_m, steps, mean_decision_us.
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::json!({
             "success": self.success,
             "collided": self.collided,
+            "collision": self.collision,
             "timed_out": self.timed_out,
+            "revisits": self.revisits,
             "path_length_m": self.path_length_m,
             "min_clearance_m": if self.min_clearance_m.is_finite() { self.min_clearance_m } else { -1.0 },
             "steps": self.steps,
@@ -118,12 +152,22 @@ pub fn fly(scenario: &Scenario, planner: &mut dyn Planner) -> FlightResult {
         min_clearance_m: world.clearance(pos),
         steps: 0,
         mean_decision_us: 0.0,
+        collision: None,
+        revisits: 0,
+        decision_us: Vec::new(),
+        route_ms: Vec::new(),
     };
+    let mut visited = std::collections::HashSet::new();
+    visited.insert(lattice);
     let mut decide_s = 0.0;
     while r.steps < scenario.max_steps {
+        let routes = planner.route_times_ms().len();
         let t = Instant::now();
         let a = planner.decide(scenario, &world, pos);
-        decide_s += t.elapsed().as_secs_f64();
+        let routed_ms: f64 = planner.route_times_ms()[routes..].iter().sum();
+        let took = (t.elapsed().as_secs_f64() - routed_ms * 1e-3).max(0.0);
+        decide_s += took;
+        r.decision_us.push((took * 1e6) as f32);
         for (l, d) in lattice.iter_mut().zip(actions::ACTIONS[a]) {
             *l += d as i64;
         }
@@ -135,7 +179,13 @@ pub fn fly(scenario: &Scenario, planner: &mut dyn Planner) -> FlightResult {
         pos = next;
         r.path.push(pos);
         r.steps += 1;
+        r.revisits += u32::from(!visited.insert(lattice));
         if sweep.collided() {
+            r.collision = Some(match sweep.hit {
+                Some(i) if world.obstacles[i].is_moving() => CollisionKind::Moving,
+                Some(_) => CollisionKind::Fixed,
+                None => CollisionKind::Bounds,
+            });
             r.collided = true;
             r.min_clearance_m = 0.0;
             break;
@@ -146,6 +196,7 @@ pub fn fly(scenario: &Scenario, planner: &mut dyn Planner) -> FlightResult {
         }
     }
     r.timed_out = !r.success && !r.collided;
+    r.route_ms = planner.route_times_ms().to_vec();
     r.mean_decision_us = if r.steps > 0 { decide_s * 1e6 / r.steps as f64 } else { 0.0 };
     r
 }

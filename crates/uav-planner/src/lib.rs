@@ -4,7 +4,9 @@
 //! 3.1) and the pedestrian planner of section 3.2 (rewards 3.10-3.15, three training
 //! phases), both flown as Algorithms 1 and 2 with the summed rows of eq. 3.17, and two
 //! baselines: A* with full knowledge of the fixed obstacles and an artificial potential
-//! field.
+//! field. Beyond the thesis: a guided planner ([`guided`]) that pairs a global route over
+//! the fixed obstacles with the pedestrian table as its local layer, and families of seeded
+//! worlds ([`family`]) to judge them all on worlds they were not tuned on.
 //!
 //! # Units and frame
 //!
@@ -36,7 +38,12 @@
 //! - eq. 3.16 misses `- Q(s, a)` and the learning-rate bracket: the standard rule is used,
 //!   eq. 3.5's overwrite rule is selectable ([`training::TrainConfig::rule`]);
 //! - the bounds are a geofence every planner knows: moves that would leave them are never
-//!   chosen, and they are not part of the state.
+//!   chosen, and they are not part of the state;
+//! - Algorithms 1 and 2 say "the action with the largest Q_total" and no more; flown so,
+//!   the greedy policy loops in front of obstacles. The default decision breaks ties
+//!   towards the goal, penalises moves back onto positions already flown, and masks moves
+//!   that would touch an obstacle in sensor range ([`qplanner::DecisionConfig`]); the
+//!   printed decision stays selectable (`pedestrian-thesis`, `qlearning-thesis`).
 //!
 //! # Scenario files
 //!
@@ -54,7 +61,7 @@
 //!
 //! | key | type | meaning |
 //! |---|---|---|
-//! | `bounds.min`, `bounds.max` | `[x, y, z]`, m | the box the UAV must stay in; `max > min` on every axis |
+//! | `bounds.min`, `bounds.max` | `[x, y, z]`, m | the box the UAV must stay in; `max > min` on every axis, coordinates within 1e6 |
 //! | `start`, `goal` | `[x, y, z]`, m | the UAV sphere must fit inside the bounds at both; the start must clear every obstacle, the goal every fixed one |
 //! | `uav_radius` | number > 0, m | the UAV sphere |
 //! | `obstacles[i].type` | `"box"`, `"sphere"` or `"cylinder"` | |
@@ -63,22 +70,25 @@
 //! | `obstacles[i].radius` | number > 0, m | spheres and cylinders |
 //! | `obstacles[i].half_height` | number > 0, m | cylinders, whose axis is vertical |
 //! | `obstacles[i].velocity` | `[x, y, z]`, m/s, optional | spheres only: a constant velocity, reflected off the bounds' faces |
-//! | `dt` | number > 0, s, optional | step duration, default 0.5 |
-//! | `uav_speed` | number > 0, m/s, optional | speed per axis, default 2 (1 m steps) |
-//! | `detection_range` | number > 0, m, optional | sensor range, default 10 (the thesis's) |
+//! | `dt` | number in (0, 3600], s, optional | step duration, default 0.5 |
+//! | `uav_speed` | number in (0, 1000], m/s, optional | speed per axis, default 2 (1 m steps); the A* lattice of the bounds over `uav_speed * dt` may have at most 2^24 nodes |
+//! | `detection_range` | number in (0, 1000], m, optional | sensor range, default 10 (the thesis's) |
 //! | `max_steps` | integer >= 1, optional | steps before a timeout, default 600 |
 //!
+//! The goal must not be reached at the start (within `detection_range / 6` on every axis).
 //! Unknown keys are rejected. Every error ([`PlannerError::Scenario`]) carries the JSON
 //! path of the offending field, e.g. `obstacles[2].radius` or `goal`.
 //!
 //! # Entry points
 //!
-//! - [`Scenario::from_json_file`], [`builtin()`], [`random()`], [`scenario_from_spec`]
-//!   (`builtin:N`, `random:SEED` or a path);
+//! - [`Scenario::from_json_file`], [`builtin()`], [`random()`], [`family_scenario`],
+//!   [`scenario_from_spec`] (`builtin:N`, `random:SEED`, `random:FAMILY:SEED` or a path);
 //! - [`train()`] / [`train_with`] -> [`TrainedPlanner`], with [`TrainedPlanner::save`]
 //!   (compact table and its size in bytes, training curves) and [`TrainedPlanner::load`];
 //! - [`fly`] -> [`FlightResult`] (its [`FlightResult::to_json`] and CSV path);
-//! - [`make_planner`], [`evaluate()`], [`evaluate_with_baselines`], [`table_3_3`].
+//! - [`make_planner`], [`evaluate()`], [`evaluate::evaluate_parallel`] (the failure
+//!   analysis and planning times of [`PlannerSummary`]), [`evaluate_with_baselines`],
+//!   [`table_3_3`].
 #![deny(missing_docs)]
 
 pub mod actions;
@@ -87,16 +97,20 @@ pub mod astar;
 pub mod builtin;
 pub mod error;
 pub mod evaluate;
+pub mod family;
 pub mod flight;
+pub mod guided;
 pub mod obstacle;
 pub mod qplanner;
 pub mod random;
 pub mod reward;
 pub mod scenario;
 pub mod sensor;
+pub mod shield;
 pub mod table;
 pub mod trained;
 pub mod training;
+pub mod visits;
 pub mod world;
 
 /// The vector type: parry3d's `f64` vector (glam's `DVec3`).
@@ -107,12 +121,14 @@ pub use astar::{AStar, Replan};
 pub use builtin::{N_BUILTIN, builtin};
 pub use error::{PlannerError, Result};
 pub use evaluate::{
-    Evaluation, PlannerKind, PlannerSummary, Table33Row, evaluate, evaluate_with_baselines, make_planner,
-    random_scenarios, scenario_from_spec, table_3_3,
+    Evaluation, PLANNER_NAMES, PlannerKind, PlannerSummary, Table33Row, evaluate, evaluate_parallel,
+    evaluate_with_baselines, family_scenarios, make_planner, random_scenarios, scenario_from_spec, table_3_3,
 };
-pub use flight::{FlightResult, Planner, fly};
+pub use family::{FAMILY_NAMES, Family, FamilyConfig, family_draw, family_scenario};
+pub use flight::{CollisionKind, FlightResult, Planner, fly};
+pub use guided::{Guided, GuidedConfig};
 pub use obstacle::{Obstacle, ObstacleShape};
-pub use qplanner::QPlanner;
+pub use qplanner::{DecisionConfig, QPlanner};
 pub use random::{RandomScenarioConfig, random};
 pub use reward::{BasicRewardConfig, PedestrianRewardConfig, RewardKind};
 pub use scenario::{ObstacleSpec, Scenario};

@@ -65,6 +65,15 @@ pub struct Scenario {
     pub max_steps: u32,
 }
 
+/// The largest magnitude of a coordinate of the bounds, m: 1,000 km, far beyond any flight,
+/// and small enough that lattice and sensor arithmetic stays exact to well under a metre.
+pub const MAX_COORDINATE: f64 = 1.0e6;
+/// The largest detection range, m.
+pub const MAX_DETECTION_RANGE: f64 = 1.0e3;
+/// The largest `uav_speed`, m/s.
+pub const MAX_UAV_SPEED: f64 = 1.0e3;
+/// The longest step, s.
+pub const MAX_DT: f64 = 3.6e3;
 /// The most steps a flight may last (`max_steps`).
 pub const MAX_STEPS: u32 = 1_000_000;
 /// The most nodes the A* lattice of a scenario may have (bounds over the step length per
@@ -196,6 +205,14 @@ impl Scenario {
                 Err(PlannerError::scenario(path, format!("must be a positive number, got {x}")))
             }
         };
+        for (name, p) in [("bounds.min", self.bounds.min), ("bounds.max", self.bounds.max)] {
+            if p.abs().max_element() > MAX_COORDINATE {
+                return Err(PlannerError::scenario(
+                    name,
+                    format!("{p} is too far out (accepted: coordinates within +-{MAX_COORDINATE:e} m)"),
+                ));
+            }
+        }
         if !(self.bounds.max.cmpgt(self.bounds.min).all()) {
             return Err(PlannerError::scenario("bounds.max", "must exceed bounds.min on every axis"));
         }
@@ -203,6 +220,16 @@ impl Scenario {
         positive(self.dt, "dt")?;
         positive(self.uav_speed, "uav_speed")?;
         positive(self.detection_range, "detection_range")?;
+        let at_most = |x: f64, max: f64, path: &str, unit: &str| {
+            if x <= max {
+                Ok(())
+            } else {
+                Err(PlannerError::scenario(path, format!("{x} {unit} is absurd (accepted: at most {max} {unit})")))
+            }
+        };
+        at_most(self.detection_range, MAX_DETECTION_RANGE, "detection_range", "m")?;
+        at_most(self.uav_speed, MAX_UAV_SPEED, "uav_speed", "m/s")?;
+        at_most(self.dt, MAX_DT, "dt", "s")?;
         if self.max_steps == 0 || self.max_steps > MAX_STEPS {
             return Err(PlannerError::scenario(
                 "max_steps",
@@ -259,6 +286,17 @@ impl Scenario {
                     ),
                 ));
             }
+        }
+        if self.reached(self.start) {
+            return Err(PlannerError::scenario(
+                "goal",
+                format!(
+                    "the goal {} is reached at the start {}: it lies within detection_range / 6 = {:.3} m of it on every axis, so the flight would end before it began (accepted: a goal farther from the start)",
+                    self.goal,
+                    self.start,
+                    self.goal_tolerance()
+                ),
+            ));
         }
         for (i, o) in self.obstacles.iter().enumerate() {
             let ob = o.build();
@@ -413,6 +451,17 @@ mod tests {
             "obstacles[3].speed"
         );
         assert_eq!(err_path(&EXAMPLE.replace("}]}", r#"}], "dt": -1}"#)), "dt");
+        // Absurd sizes and a flight that would end before it began.
+        assert_eq!(err_path(&EXAMPLE.replace(r#""max": [100,100,50]"#, r#""max": [1e300,100,50]"#)), "bounds.max");
+        assert_eq!(err_path(&EXAMPLE.replace(r#""min": [0,0,0]"#, r#""min": [-1e300,0,0]"#)), "bounds.min");
+        assert_eq!(err_path(&EXAMPLE.replace("}]}", r#"}], "detection_range": 1e300}"#)), "detection_range");
+        assert_eq!(err_path(&EXAMPLE.replace("}]}", r#"}], "uav_speed": 1e12}"#)), "uav_speed");
+        assert_eq!(err_path(&EXAMPLE.replace("[95,90,30]", "[5,5,10]")), "goal");
+        assert_eq!(err_path(&EXAMPLE.replace("[95,90,30]", "[6,5.5,11]")), "goal");
+        let big = EXAMPLE
+            .replace(r#""max": [100,100,50]"#, r#""max": [1000,1000,50]"#)
+            .replace("}]}", r#"}], "uav_speed": 0.2}"#);
+        assert_eq!(err_path(&big), "uav_speed");
         assert_eq!(err_path("[1, 2]"), "$");
         let e = Scenario::from_json_str(&EXAMPLE.replace(r#""radius": 3}"#, r#""radius": -3}"#)).unwrap_err();
         assert!(e.is_input_error());

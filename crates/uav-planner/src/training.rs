@@ -35,10 +35,12 @@ use serde::{Deserialize, Serialize};
 use uav_rl::algo::{QLearning, QLearningConfig, UpdateRule};
 
 use crate::actions::{self, N_ACTIONS};
+use crate::family::{Family, family_draw};
 use crate::flight::{in_bounds_mask, masked_argmax};
 use crate::random::{RandomScenarioConfig, random};
 use crate::reward::{BasicRewardConfig, PedestrianRewardConfig, RewardKind, Step, Subject};
 use crate::scenario::goal_reached;
+use crate::scenario::{ObstacleSpec, Scenario};
 use crate::sensor::{Detection, SensorGrid, cube_of_index};
 use crate::table::IndexedTable;
 use crate::trained::{EpisodeOutcome, EpisodeRecord, TrainedPlanner, TrainingCurves};
@@ -75,6 +77,10 @@ pub struct Phase {
     pub kind: PhaseKind,
     /// Its number of episodes.
     pub episodes: u64,
+    /// The family its worlds are drawn from ([`crate::family`], without the route check);
+    /// none: [`TrainConfig::scenarios`] (the thesis's phases).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub family: Option<Family>,
 }
 
 /// How a planner is trained.
@@ -143,9 +149,9 @@ impl TrainConfig {
     pub fn for_reward(reward: RewardKind) -> Self {
         let phases = match reward {
             RewardKind::Pedestrian => [PhaseKind::Fixed, PhaseKind::Moving, PhaseKind::Mixed]
-                .map(|kind| Phase { kind, episodes: 30_000 })
+                .map(|kind| Phase { kind, episodes: 30_000, family: None })
                 .to_vec(),
-            RewardKind::Basic => vec![Phase { kind: PhaseKind::Mixed, episodes: 30_000 }],
+            RewardKind::Basic => vec![Phase { kind: PhaseKind::Mixed, episodes: 30_000, family: None }],
         };
         Self {
             reward,
@@ -166,6 +172,16 @@ impl TrainConfig {
             detection_range: crate::scenario::DEFAULT_DETECTION_RANGE,
             max_steps: crate::scenario::DEFAULT_MAX_STEPS,
         }
+    }
+
+    /// The thesis's phases followed by a curriculum over the families: mixed phases of
+    /// `episodes` each on `sparse`, `dense` and `city` worlds, so the table meets the tall
+    /// obstacles and crowds it will fly among.
+    pub fn with_family_curriculum(mut self, episodes: u64) -> Self {
+        for family in [Family::Sparse, Family::Dense, Family::City] {
+            self.phases.push(Phase { kind: PhaseKind::Mixed, episodes, family: Some(family) });
+        }
+        self
     }
 
     /// The same configuration with `episodes` in every phase.
@@ -235,7 +251,19 @@ pub fn train_with(cfg: &TrainConfig, seed: u64, progress: &mut dyn FnMut(&TrainP
         for i in 0..phase.episodes {
             let eps = cfg.epsilon(i, phase.episodes);
             let scenario_seed = rng.random::<u64>();
-            let rec = ep.run(cfg, &sc, scenario_seed, eps, phase.kind, &mut agent, &mut rng);
+            let s = match phase.family {
+                None => random(scenario_seed, &sc),
+                Some(f) => {
+                    let mut s = family_draw(f, &mut ChaCha8Rng::seed_from_u64(scenario_seed));
+                    match phase.kind {
+                        PhaseKind::Fixed => s.obstacles.retain(|o| !o.is_moving()),
+                        PhaseKind::Moving => s.obstacles.retain(ObstacleSpec::is_moving),
+                        PhaseKind::Mixed => {}
+                    }
+                    s
+                }
+            };
+            let rec = ep.run(cfg, &s, eps, phase.kind, &mut agent, &mut rng);
             records.push(rec);
             if records.len().is_multiple_of(100) {
                 let last = &records[records.len() - 100..];
@@ -274,14 +302,12 @@ impl Episode {
     fn run(
         &mut self,
         cfg: &TrainConfig,
-        sc: &RandomScenarioConfig,
-        scenario_seed: u64,
+        s: &Scenario,
         eps: f64,
         phase: PhaseKind,
         agent: &mut QLearning<IndexedTable>,
         rng: &mut ChaCha8Rng,
     ) -> EpisodeRecord {
-        let s = random(scenario_seed, sc);
         let mut world = s.world();
         let grid = SensorGrid::new(cfg.detection_range);
         let step = cfg.uav_speed * cfg.dt;

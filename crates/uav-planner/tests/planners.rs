@@ -105,3 +105,73 @@ fn baselines_reach_the_goal_on_the_builtin_scenarios() {
         assert!(a.min_clearance_m > 0.0);
     }
 }
+
+#[test]
+fn the_guided_planner_and_the_robust_decision_arrive_where_the_printed_decision_loops() {
+    // A short training, then unseen city worlds: the decision as printed loops in front of
+    // tall obstacles; the loop penalty, tie-break and shield, and the guided planner's
+    // route, get through. The figures of the full training are in the README.
+    let trained = train_with(&small(RewardKind::Pedestrian, 3000), 3, &mut |_| {});
+    let scenarios = evaluate::family_scenarios(Family::City, 24, 900);
+    let mut planners: Vec<Box<dyn Planner>> =
+        [PlannerKind::PedestrianThesis, PlannerKind::Pedestrian, PlannerKind::Guided]
+            .into_iter()
+            .map(|k| make_planner(k, Some(&trained)).unwrap())
+            .collect();
+    let e = evaluate(&mut planners, &scenarios);
+    let [thesis, robust, guided] = &e.summaries[..] else { unreachable!() };
+    assert_eq!(thesis.planner, "pedestrian-thesis");
+    assert!(thesis.timeouts_looping >= 3, "{thesis:?}");
+    assert!(robust.success_rate > thesis.success_rate + 0.1, "{robust:?} vs {thesis:?}");
+    assert_eq!(robust.collisions_fixed, 0, "{robust:?}");
+    assert_eq!(guided.successes, 24, "{guided:?}");
+    assert_eq!(guided.collisions_fixed + guided.collisions_moving, 0);
+    // One route per flight at least, each timed.
+    assert!(guided.routes >= 24 && guided.p99_route_ms.is_finite(), "{guided:?}");
+    assert!(robust.routes == 0 && robust.p99_route_ms.is_nan());
+    assert!(guided.p99_decision_us >= guided.mean_decision_us * 0.5);
+}
+
+#[test]
+fn a_parallel_evaluation_flies_the_same_flights_as_a_sequential_one() {
+    let trained = train_with(&small(RewardKind::Pedestrian, 300), 5, &mut |_| {});
+    let scenarios = evaluate::family_scenarios(Family::Dense, 7, 40);
+    let kinds = [PlannerKind::Pedestrian, PlannerKind::Guided, PlannerKind::Apf];
+    let mut planners: Vec<Box<dyn Planner>> = kinds.iter().map(|&k| make_planner(k, Some(&trained)).unwrap()).collect();
+    let one = evaluate(&mut planners, &scenarios);
+    let makers: Vec<Box<dyn Fn() -> Box<dyn Planner> + Sync>> = kinds
+        .iter()
+        .map(|&k| {
+            let t = &trained;
+            Box::new(move || make_planner(k, Some(t)).unwrap()) as Box<dyn Fn() -> Box<dyn Planner> + Sync>
+        })
+        .collect();
+    let factories: Vec<evaluate::PlannerFactory<'_>> = makers.iter().map(|m| m.as_ref()).collect();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let two = evaluate::evaluate_parallel(&factories, &scenarios, 3, &|_| {
+        done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    });
+    assert_eq!(done.into_inner(), 21);
+    for (a, b) in one.results.iter().flatten().zip(two.results.iter().flatten()) {
+        assert_eq!(
+            (a.success, a.collision, a.steps, a.revisits, a.path_length_m),
+            (b.success, b.collision, b.steps, b.revisits, b.path_length_m)
+        );
+    }
+    // The failure classes add up.
+    for s in &two.summaries {
+        assert_eq!(s.successes + s.collisions_fixed + s.collisions_moving + s.collisions_bounds + s.timeouts, 7);
+    }
+}
+
+#[test]
+fn family_specs_name_worlds_and_bad_ones_say_what_is_accepted() {
+    let cfg = RandomScenarioConfig::default();
+    assert_eq!(scenario_from_spec("random:city:4", &cfg).unwrap(), family_scenario(Family::City, 4));
+    assert_eq!(scenario_from_spec("random:legacy:4", &cfg).unwrap(), random(4, &cfg));
+    let e = scenario_from_spec("random:town:4", &cfg).unwrap_err();
+    assert!(e.is_input_error() && e.to_string().contains("sparse, dense, city"), "{e}");
+    assert!(scenario_from_spec("random:city:x", &cfg).unwrap_err().is_input_error());
+    // The guided planner needs a table for its local layer.
+    assert!(make_planner(PlannerKind::Guided, None).is_err());
+}

@@ -43,7 +43,8 @@ pub fn fly_scenario<'py>(
 /// Trains a planner as `uav train planner` does and writes its run directory; returns
 /// the summary (`run_dir`, `episodes`, `final_miss_rate`, ...).
 #[pyfunction]
-#[pyo3(signature = (reward = "pedestrian", episodes_per_phase = None, seed = 0, out = None, force = false))]
+#[pyo3(signature = (reward = "pedestrian", episodes_per_phase = None, seed = 0, out = None, force = false, curriculum = "thesis"))]
+#[allow(clippy::too_many_arguments)]
 pub fn train_planner<'py>(
     py: Python<'py>,
     reward: &str,
@@ -51,10 +52,12 @@ pub fn train_planner<'py>(
     seed: u64,
     out: Option<PathBuf>,
     force: bool,
+    curriculum: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     let run = py
         .detach(|| {
-            uav_run::planner::train_planner(reward, episodes_per_phase, seed, out, force, &uav_run::progress::silent())
+            let silent = uav_run::progress::silent();
+            uav_run::planner::train_planner(reward, curriculum, episodes_per_phase, seed, out, force, &silent)
         })
         .map_err(run_err)?;
     let v = serde_json::to_value(&run).map_err(|e| InternalError::new_err(e.to_string()))?;

@@ -6,10 +6,13 @@ use std::time::Instant;
 
 use crate::error::{Context, Result};
 use serde::Serialize;
+use uav_planner::evaluate::{PLANNER_NAMES, PlannerFactory, evaluate_parallel, family_scenarios};
 use uav_planner::{
-    PlannerError, PlannerKind, RandomScenarioConfig, RewardKind, TrainedPlanner, evaluate_with_baselines, fly,
-    make_planner, random_scenarios, scenario_from_spec, train,
+    FAMILY_NAMES, Family, Planner, PlannerError, PlannerKind, RandomScenarioConfig, RewardKind, TrainConfig,
+    TrainedPlanner, fly, make_planner, scenario_from_spec, train_with,
 };
+
+use crate::progress::{CounterSpec, Progress};
 
 use crate::error::RunError;
 
@@ -60,6 +63,7 @@ pub struct PlannerRun {
 /// `planner.json` (this summary).
 pub fn train_planner(
     reward: &str,
+    curriculum: &str,
     episodes_per_phase: Option<u64>,
     seed: u64,
     out: Option<PathBuf>,
@@ -67,6 +71,22 @@ pub fn train_planner(
     progress: &crate::progress::Progress,
 ) -> Result<PlannerRun> {
     let kind = reward_kind(reward)?;
+    let mut cfg = TrainConfig::for_reward(kind);
+    if let Some(n) = episodes_per_phase {
+        cfg = cfg.with_episodes(n);
+    }
+    match curriculum {
+        "thesis" => {}
+        "families" => {
+            let n = cfg.phases.last().map_or(30_000, |p| p.episodes);
+            cfg = cfg.with_family_curriculum(n);
+        }
+        _ => {
+            return Err(RunError::usage(format!(
+                "invalid value '{curriculum}' for '--curriculum' (accepted: thesis, families)"
+            )));
+        }
+    }
     if episodes_per_phase == Some(0) {
         return Err(RunError::usage("invalid value '0' for '--episodes' (accepted: an integer >= 1)"));
     }
@@ -81,7 +101,7 @@ pub fn train_planner(
         .map_err(|e| RunError::usage(format!("cannot create run directory '{}': {e}", dir.display())))?;
     let t0 = Instant::now();
     let mut last_line = Instant::now();
-    let trained = train(kind, episodes_per_phase, seed, &mut |p| {
+    let trained = train_with(&cfg, seed, &mut |p| {
         if last_line.elapsed().as_secs_f64() > 1.0 {
             last_line = Instant::now();
             progress.note(&format!(
@@ -116,9 +136,9 @@ pub fn train_planner(
 
 fn load_policy(kind: PlannerKind, policy: Option<&Path>) -> Result<Option<TrainedPlanner>> {
     match (kind, policy) {
-        (PlannerKind::Qlearning | PlannerKind::Pedestrian, None) => Err(RunError::usage(format!(
+        (k, None) if k.needs_policy() => Err(RunError::usage(format!(
             "--planner {} needs --policy RUN_DIR (a directory written by `uav train planner`)",
-            if kind == PlannerKind::Qlearning { "qlearning" } else { "pedestrian" }
+            k.name()
         ))),
         (_, Some(dir)) => Ok(Some(TrainedPlanner::load(dir).map_err(named_input)?)),
         (_, None) => Ok(None),
@@ -129,9 +149,7 @@ fn load_policy(kind: PlannerKind, policy: Option<&Path>) -> Result<Option<Traine
 /// `out` when given.
 pub fn plan(spec: &str, planner: &str, policy: Option<&Path>, out: Option<&Path>) -> Result<serde_json::Value> {
     let kind: PlannerKind = planner.parse().map_err(|e: PlannerError| {
-        RunError::usage(format!(
-            "invalid value '{planner}' for '--planner' (accepted: qlearning, pedestrian, astar, apf): {e}"
-        ))
+        RunError::usage(format!("invalid value '{planner}' for '--planner' (accepted: {PLANNER_NAMES}): {e}"))
     })?;
     let scenario = scenario_from_spec(spec, &RandomScenarioConfig::default()).map_err(named_input)?;
     let trained = load_policy(kind, policy)?;
@@ -146,14 +164,165 @@ pub fn plan(spec: &str, planner: &str, policy: Option<&Path>, out: Option<&Path>
     Ok(result.to_json())
 }
 
-/// `uav eval planner`: the run's planner beside A* and APF over `count` random scenarios.
-pub fn eval_planner(run_dir: &Path, count: usize, seed: u64) -> Result<serde_json::Value> {
-    if count == 0 {
-        return Err(RunError::usage("invalid value '0' for '--count' (accepted: an integer >= 1)"));
+/// The most worlds `uav eval planner --count` flies.
+pub const MAX_EVAL_COUNT: usize = 100_000;
+
+/// What `uav eval planner` flies.
+#[derive(Debug, Clone)]
+pub struct PlannerEvalOptions {
+    /// The world family.
+    pub family: Family,
+    /// Worlds to fly, 1..=[`MAX_EVAL_COUNT`].
+    pub count: usize,
+    /// The first world's seed; world `i` is `random:FAMILY:(seed + i)`.
+    pub seed: u64,
+    /// The planners, in order; `None`: the run's own planner, `guided` when the run's table
+    /// is a pedestrian one, `astar` and `apf`.
+    pub planners: Option<Vec<PlannerKind>>,
+    /// Threads to fly on (the flights are the same on any number).
+    pub threads: usize,
+}
+
+/// Parses `--planners`: names joined by ','.
+pub fn planner_list(text: &str) -> Result<Vec<PlannerKind>> {
+    let kinds = text
+        .split(',')
+        .map(|name| {
+            name.trim().parse::<PlannerKind>().map_err(|_| {
+                RunError::usage(format!(
+                    "invalid value '{text}' for '--planners' (accepted: names joined by ',' from {PLANNER_NAMES})"
+                ))
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(kinds)
+}
+
+/// Parses `--family`.
+pub fn family(name: &str) -> Result<Family> {
+    name.parse()
+        .map_err(|_| RunError::usage(format!("invalid value '{name}' for '--family' (accepted: {FAMILY_NAMES})")))
+}
+
+/// `uav eval planner`: the run's planner beside the guided planner, A* and APF over `count`
+/// worlds of a family, with the failure analysis and the planning times. Returns the JSON
+/// object (`family`, `count`, `seed`, `threads`, `world`, `planners`).
+pub fn eval_planner(run_dir: &Path, opts: &PlannerEvalOptions, progress: &Progress) -> Result<serde_json::Value> {
+    if opts.count == 0 || opts.count > MAX_EVAL_COUNT {
+        return Err(RunError::usage(format!(
+            "invalid value for '--count' (accepted: an integer in 1..={MAX_EVAL_COUNT}; got {})",
+            if opts.count == 0 { "0 or less".to_string() } else { opts.count.to_string() }
+        )));
     }
     let trained = TrainedPlanner::load(run_dir).map_err(named_input)?;
-    let scenarios = random_scenarios(count, seed, &RandomScenarioConfig::default());
-    Ok(evaluate_with_baselines(&[&trained], &scenarios).to_json())
+    let own = if trained.planner_name() == "qlearning" { PlannerKind::Qlearning } else { PlannerKind::Pedestrian };
+    let kinds = match &opts.planners {
+        Some(k) => k.clone(),
+        None if own == PlannerKind::Pedestrian => {
+            vec![own, PlannerKind::Guided, PlannerKind::Astar, PlannerKind::Apf]
+        }
+        None => vec![own, PlannerKind::Astar, PlannerKind::Apf],
+    };
+    // Each planner once here, so a table of the wrong kind is refused before any flight.
+    for &k in &kinds {
+        make_planner(k, Some(&trained)).map_err(input)?;
+    }
+    let scenarios = family_scenarios(opts.family, opts.count, opts.seed);
+    let makers: Vec<Box<dyn Fn() -> Box<dyn Planner> + Sync>> = kinds
+        .iter()
+        .map(|&k| {
+            let t = &trained;
+            Box::new(move || make_planner(k, Some(t)).expect("checked above"))
+                as Box<dyn Fn() -> Box<dyn Planner> + Sync>
+        })
+        .collect();
+    let factories: Vec<PlannerFactory<'_>> = makers.iter().map(|m| m.as_ref()).collect();
+    let total = (opts.count * kinds.len()) as u64;
+    let counter = std::sync::Mutex::new(progress.counter(CounterSpec {
+        label: format!("{} worlds", opts.family),
+        total,
+        unit: "flights",
+        position: 0,
+    }));
+    let t0 = Instant::now();
+    let eval = evaluate_parallel(&factories, &scenarios, opts.threads, &|done| {
+        let mut c = counter.lock().unwrap_or_else(|p| p.into_inner());
+        c.update(done as u64, &format!("{:.0} flights/s", done as f64 / t0.elapsed().as_secs_f64().max(1e-9)));
+    });
+    counter.lock().unwrap_or_else(|p| p.into_inner()).finish();
+    let s = &scenarios[0];
+    let extent = s.bounds.size();
+    let nodes: f64 = (0..3).map(|i| (extent[i] / s.step_length()).floor() + 1.0).product();
+    Ok(serde_json::json!({
+        "family": opts.family.name(),
+        "count": opts.count,
+        "seed": opts.seed,
+        "threads": opts.threads,
+        "world": {
+            "bounds_m": [extent.x, extent.y, extent.z],
+            "step_m": s.step_length(),
+            "lattice_nodes": nodes,
+        },
+        "planners": eval.summaries,
+    }))
+}
+
+/// The text table of [`eval_planner`]'s JSON.
+pub fn eval_table(v: &serde_json::Value) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{} worlds of family {} (seeds {}..{}), {} x {} x {} m, lattice of {} nodes",
+        v["count"],
+        v["family"].as_str().unwrap_or("?"),
+        v["seed"],
+        v["seed"].as_u64().unwrap_or(0) + v["count"].as_u64().unwrap_or(0),
+        v["world"]["bounds_m"][0],
+        v["world"]["bounds_m"][1],
+        v["world"]["bounds_m"][2],
+        v["world"]["lattice_nodes"],
+    );
+    let _ = writeln!(
+        out,
+        "{:<11} {:>8} {:>7} {:>7} {:>7} {:>9} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10}",
+        "planner",
+        "success",
+        "fixed",
+        "moving",
+        "timeout",
+        "(looping)",
+        "length/A*",
+        "median",
+        "dec. us",
+        "p99 us",
+        "route ms",
+        "p99 ms"
+    );
+    let f = |x: &serde_json::Value, d: usize| match x.as_f64() {
+        Some(x) if x.is_finite() => format!("{x:.d$}"),
+        _ => "-".into(),
+    };
+    for p in v["planners"].as_array().into_iter().flatten() {
+        let _ = writeln!(
+            out,
+            "{:<11} {:>7}% {:>7} {:>7} {:>7} {:>9} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10}",
+            p["planner"].as_str().unwrap_or("?"),
+            f(&serde_json::json!(p["success_rate"].as_f64().map(|x| 100.0 * x)), 1),
+            p["collisions_fixed"],
+            p["collisions_moving"],
+            p["timeouts"],
+            p["timeouts_looping"],
+            f(&p["path_length_vs_astar"], 3),
+            f(&p["median_path_ratio_vs_astar"], 3),
+            f(&p["mean_decision_us"], 2),
+            f(&p["p99_decision_us"], 2),
+            f(&p["mean_route_ms"], 2),
+            f(&p["p99_route_ms"], 2),
+        );
+    }
+    out.push_str("fixed, moving: flights that hit a fixed obstacle or a moving sphere; (looping): time-outs with a quarter of their steps on positions visited before; length/A*: summed path lengths over A*'s on the worlds both reached\n");
+    out
 }
 
 /// Replays `result`'s flight of `scenario` through the sinks: `log.mcap`, `log.rrd` and

@@ -17,14 +17,23 @@ pub struct EvalArgs {
     /// For planners: which scenarios (random).
     #[arg(long, default_value = "random")]
     scenarios: String,
-    /// For planners: how many random scenarios.
-    #[arg(long, default_value_t = 1000)]
-    count: usize,
+    /// For planners: how many random scenarios (1..=100000).
+    #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
+    count: i64,
+    /// For planners: the family of the random worlds (legacy, sparse, dense, city); world i
+    /// is random:FAMILY:(seed + i).
+    #[arg(long, default_value = "legacy")]
+    family: String,
+    /// For planners: which planners fly, names joined by ',' (qlearning, pedestrian,
+    /// guided, astar, apf). Default: the run's own, guided (for a pedestrian table), astar,
+    /// apf.
+    #[arg(long)]
+    planners: Option<String>,
     /// Episodes to fly per controller (default: the task's, 10; landing 100; ftc 1).
     #[arg(long, allow_negative_numbers = true)]
     episodes: Option<i64>,
     /// Seed of the first episode (episode i uses seed + i).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
     /// The task's evaluation scenario (path-following: training, curve, complex;
     /// formation: curriculum, case-1, case-2, case-3, scenario-1, scenario-2; landing:
@@ -128,11 +137,19 @@ fn planner(args: &EvalArgs) -> Result<()> {
             args.scenarios
         )));
     }
-    let v = uav_run::planner::eval_planner(Path::new(&args.target[1]), args.count, args.seed)?;
+    let opts = uav_run::planner::PlannerEvalOptions {
+        family: uav_run::planner::family(&args.family)?,
+        count: usize::try_from(args.count).unwrap_or(0),
+        seed: args.seed,
+        planners: args.planners.as_deref().map(uav_run::planner::planner_list).transpose()?,
+        threads: uav_run::parallel::default_jobs(),
+    };
+    let progress = crate::progress::for_stderr(false);
+    let v = uav_run::planner::eval_planner(Path::new(&args.target[1]), &opts, &progress)?;
     if args.json {
         println!("{v}");
     } else {
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        print!("{}", uav_run::planner::eval_table(&v));
     }
     Ok(())
 }

@@ -33,6 +33,11 @@ pub struct TrainArgs {
     /// For `planner`: the reward, basic (eq. 3.1) or pedestrian (eqs. 3.10-3.15).
     #[arg(long)]
     reward: Option<String>,
+    /// For `planner`: the training phases, thesis (the default: the thesis's three phases,
+    /// or one for the basic reward) or families (those, then mixed phases of the same size
+    /// on sparse, dense and city worlds).
+    #[arg(long)]
+    curriculum: Option<String>,
     /// Seed of every random draw (default 0).
     #[arg(long, allow_negative_numbers = true)]
     seed: Option<String>,
@@ -53,7 +58,7 @@ pub struct TrainArgs {
     #[arg(long)]
     force: bool,
     /// Continue the run in DIR from its newest checkpoint.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["task", "algo", "buffer", "steps", "episodes", "seed", "config", "sets", "preset", "out", "force", "tilt", "robust_terms", "reward"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["task", "algo", "buffer", "steps", "episodes", "seed", "config", "sets", "preset", "out", "force", "tilt", "robust_terms", "reward", "curriculum"])]
     resume: Option<PathBuf>,
     /// For tasks trained by TILT (landing): the stages of Algorithm 5, none (TD3 from
     /// scratch), bc, bc+td3 or bc+td3+transfer (the default); one sub-directory per stage
@@ -100,6 +105,7 @@ pub fn run(args: TrainArgs) -> Result<ExitCode> {
             .ok_or_else(|| RunError::usage("`uav train planner` needs --reward (accepted: basic, pedestrian)"))?;
         let run = uav_run::planner::train_planner(
             reward,
+            args.curriculum.as_deref().unwrap_or("thesis"),
             episodes,
             seed.unwrap_or(0),
             args.out,
@@ -117,6 +123,9 @@ pub fn run(args: TrainArgs) -> Result<ExitCode> {
         );
         println!("{}", run.run_dir.display());
         return Ok(ExitCode::SUCCESS);
+    }
+    if args.curriculum.is_some() {
+        return Err(RunError::usage("--curriculum applies only to `uav train planner`"));
     }
     if args.reward.is_some() {
         return Err(RunError::usage("--reward applies only to `uav train planner`"));
