@@ -44,7 +44,7 @@ enum Command {
     Train(train::TrainArgs),
     /// Evaluate the policy of a run directory with deterministic actions beside its task's
     /// classical controllers, or, as `uav eval planner RUN_DIR`, a trained planner beside
-    /// A* and APF on random scenarios.
+    /// the guided planner, A* and APF on worlds of a family (--family, --count, --seed).
     Eval(eval::EvalArgs),
     /// Fly one scenario with a planner (chapter 3).
     ///

@@ -43,7 +43,8 @@ fn main() {
             })
             .collect();
         let factories: Vec<PlannerFactory<'_>> = makers.iter().map(|m| m.as_ref()).collect();
-        let e = evaluate_parallel(&factories, &scenarios, 2, &|_| {});
+        let threads = std::env::var("THREADS").ok().and_then(|t| t.parse().ok()).unwrap_or(2);
+        let e = evaluate_parallel(&factories, &scenarios, threads, &|_| {});
         for (v, (s, rs)) in variants.iter().zip(e.summaries.iter().zip(&e.results)) {
             let (a, b) = rs
                 .iter()

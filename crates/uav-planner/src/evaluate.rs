@@ -428,8 +428,8 @@ impl Table33Row {
     }
 }
 
-/// Table 3.3 on the three built-in scenarios: both planners flown, next to the thesis's
-/// lengths.
+/// Table 3.3 on the three built-in scenarios: both planners flown with the decision as
+/// printed (Algorithms 1 and 2, [`DecisionConfig::thesis`]), next to the thesis's lengths.
 pub fn table_3_3(qlearning: &TrainedPlanner, pedestrian: &TrainedPlanner) -> Result<Vec<Table33Row>> {
     (1..=N_BUILTIN)
         .map(|n| {
@@ -438,8 +438,8 @@ pub fn table_3_3(qlearning: &TrainedPlanner, pedestrian: &TrainedPlanner) -> Res
                 scenario: n,
                 thesis_qlearning_m: THESIS_TABLE_3_3[n - 1].0,
                 thesis_pedestrian_m: THESIS_TABLE_3_3[n - 1].1,
-                qlearning: fly(&s, &mut qlearning.planner()),
-                pedestrian: fly(&s, &mut pedestrian.planner()),
+                qlearning: fly(&s, &mut qlearning.planner().with_decision(DecisionConfig::thesis())),
+                pedestrian: fly(&s, &mut pedestrian.planner().with_decision(DecisionConfig::thesis())),
             })
         })
         .collect()

@@ -147,8 +147,8 @@ impl Planner for QPlanner {
         &self.name
     }
 
-    fn begin(&mut self, _scenario: &Scenario, _world: &World) {
-        self.visits.clear();
+    fn begin(&mut self, scenario: &Scenario, _world: &World) {
+        self.visits.reset(scenario);
     }
 
     fn decide(&mut self, scenario: &Scenario, world: &World, pos: Vec3) -> usize {
@@ -170,7 +170,7 @@ impl Planner for QPlanner {
         }
         let mut score: [f64; N_ACTIONS] = std::array::from_fn(|a| f64::from(total[a]));
         if d.loop_penalty > 0.0 {
-            let here = Visits::cell(pos, scenario.start, step);
+            let here = self.visits.cell(pos);
             self.visits.visit(here);
             for (a, v) in score.iter_mut().enumerate() {
                 *v -= d.loop_penalty * f64::from(self.visits.after(here, a));

@@ -12,7 +12,8 @@ use parry3d_f64::math::Pose;
 use parry3d_f64::query::{ShapeCastOptions, cast_shapes};
 use parry3d_f64::shape::Ball;
 
-use crate::actions::{N_ACTIONS, offset};
+use crate::actions::{N_ACTIONS, length_in_steps, offset};
+use crate::obstacle::Motion;
 use crate::{Obstacle, Vec3, World};
 
 /// Whether the swept sphere of `radius` from `a` to `b` keeps clear of the fixed obstacle
@@ -24,18 +25,19 @@ pub fn clear_of_fixed(o: &Obstacle, a: Vec3, b: Vec3, radius: f64) -> bool {
         return false;
     }
     // The clearance changes by at most the distance moved, so a piece of the move whose
-    // ends both clear half its length is clear. Halving the move three times settles
-    // most moves near a surface without the shape cast.
+    // ends both clear half its length is clear. Halving the move up to five times (a few
+    // dozen distance evaluations at most) settles all but grazing moves without the shape
+    // cast, which costs as much as a hundred of them.
     let mut pieces = 1;
-    let mut ends = [da; 9];
+    let mut ends = [da; 33];
     ends[1] = db;
-    for _ in 0..3 {
+    for _ in 0..5 {
         let len = (b - a).length() / pieces as f64;
         if (0..pieces).all(|i| ends[i] >= len / 2.0 && ends[i + 1] >= len / 2.0) {
             return true;
         }
         // Refine: the ends of 2 * pieces pieces, the new midpoints between the old ends.
-        let mut next = [0.0; 9];
+        let mut next = [0.0; 33];
         for i in 0..=pieces {
             next[2 * i] = ends[i];
         }
@@ -64,8 +66,13 @@ pub fn clear_of_fixed(o: &Obstacle, a: Vec3, b: Vec3, radius: f64) -> bool {
 /// seconds, keeps clear of the moving sphere `o` following its motion in `world`.
 #[inline]
 pub fn clear_of_moving(o: &Obstacle, world: &World, pos: Vec3, u: Vec3, dt: f64, radius: f64) -> bool {
-    let r = radius + o.bounding_radius();
-    let m = o.motion(dt, &world.bounds);
+    clear_of_motion(&o.motion(dt, &world.bounds), o.bounding_radius(), pos, u, radius)
+}
+
+/// As [`clear_of_moving`], for a sphere of `sphere_radius` following the motion `m`.
+#[inline]
+fn clear_of_motion(m: &Motion, sphere_radius: f64, pos: Vec3, u: Vec3, radius: f64) -> bool {
+    let r = radius + sphere_radius;
     m.pieces[..m.n].iter().all(|&(t0, t1, c0, v)| {
         let rel = pos + u * t0 - c0;
         let w = u - v;
@@ -94,17 +101,21 @@ pub fn mask_unsafe<'o>(
             if (o.center() - pos).length() - o.bounding_radius() > reach + o.velocity().length() * dt + margin {
                 continue;
             }
+            let motion = o.motion(dt, &world.bounds);
             for (a, m) in mask.iter_mut().enumerate() {
                 if *m {
-                    *m = clear_of_moving(o, world, pos, offset(a) * (step / dt), dt, world.uav_radius + margin);
+                    let u = offset(a) * (step / dt);
+                    *m = clear_of_motion(&motion, o.bounding_radius(), pos, u, world.uav_radius + margin);
                 }
             }
         } else {
-            if o.distance(pos) > reach {
+            let clearance = o.distance(pos) - world.uav_radius;
+            if clearance > reach - world.uav_radius {
                 continue;
             }
             for (a, m) in mask.iter_mut().enumerate() {
-                if *m {
+                // The clearance falls by at most the length of the move.
+                if *m && clearance <= length_in_steps(a) * step {
                     *m = clear_of_fixed(o, pos, pos + offset(a) * step, world.uav_radius);
                 }
             }

@@ -1,88 +1,89 @@
 //! The lattice positions a flight has visited, and how often: the trace the loop penalty
 //! of the learned planners' decision reads ([`crate::qplanner::DecisionConfig`]).
+//!
+//! The UAV never leaves the bounds, so its positions are the nodes of the lattice
+//! `start + step * k` inside them (the A* baseline's lattice, at most
+//! [`crate::scenario::MAX_LATTICE_NODES`] nodes): one byte per node, indexed directly. A
+//! lookup is an index and a load; the decision makes 26 of them every step.
 
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
-
-use crate::Vec3;
 use crate::actions::ACTIONS;
+use crate::{Scenario, Vec3};
 
-/// A multiply-rotate hash of the three offsets: the keys are small integers the flight
-/// chose, not outside input, and the decision runs every step, so SipHash's resistance to
-/// chosen keys buys nothing and costs most of the lookup.
-#[derive(Debug, Default, Clone, Copy)]
-struct LatticeHasher(u64);
-
-impl Hasher for LatticeHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-
-    fn write_i64(&mut self, x: i64) {
-        self.write_u64(x as u64);
-    }
-
-    fn write_u64(&mut self, x: u64) {
-        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-
-    fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
-/// Visit counts of lattice positions `start + step * k`, keyed by the integer offsets `k`.
+/// Visit counts (saturating at 255) of the lattice nodes of one flight.
 #[derive(Debug, Clone, Default)]
 pub struct Visits {
-    counts: HashMap<[i64; 3], u32, BuildHasherDefault<LatticeHasher>>,
+    start: Vec3,
+    step: f64,
+    lo: [i64; 3],
+    n: [i64; 3],
+    counts: Vec<u8>,
 }
 
 impl Visits {
-    /// Forgets every visit (a new flight).
-    pub fn clear(&mut self) {
+    /// Forgets every visit and sizes the grid for a flight of `scenario`.
+    pub fn reset(&mut self, scenario: &Scenario) {
+        let (s, r, step) = (scenario, scenario.uav_radius, scenario.step_length());
+        self.start = s.start;
+        self.step = step;
+        self.lo = std::array::from_fn(|i| ((s.bounds.min[i] + r - s.start[i]) / step).ceil() as i64);
+        let hi: [i64; 3] = std::array::from_fn(|i| ((s.bounds.max[i] - r - s.start[i]) / step).floor() as i64);
+        self.n = std::array::from_fn(|i| (hi[i] - self.lo[i] + 1).max(1));
         self.counts.clear();
+        // Bounded by the scenario's validation (MAX_LATTICE_NODES).
+        self.counts.resize((self.n[0] * self.n[1] * self.n[2]) as usize, 0);
     }
 
-    /// The offsets of `pos` on the lattice of `start` and `step`.
+    /// The integer offsets of `pos` on the lattice.
     #[inline]
-    pub fn cell(pos: Vec3, start: Vec3, step: f64) -> [i64; 3] {
-        let k = (pos - start) / step;
+    pub fn cell(&self, pos: Vec3) -> [i64; 3] {
+        let k = (pos - self.start) / self.step;
         [k.x.round() as i64, k.y.round() as i64, k.z.round() as i64]
+    }
+
+    #[inline]
+    fn index(&self, c: [i64; 3]) -> Option<usize> {
+        let l: [i64; 3] = std::array::from_fn(|i| c[i] - self.lo[i]);
+        ((0..3).all(|i| l[i] >= 0 && l[i] < self.n[i])).then(|| ((l[0] * self.n[1] + l[1]) * self.n[2] + l[2]) as usize)
     }
 
     /// Counts one more visit of `cell`.
     #[inline]
     pub fn visit(&mut self, cell: [i64; 3]) {
-        *self.counts.entry(cell).or_insert(0) += 1;
+        if let Some(i) = self.index(cell) {
+            self.counts[i] = self.counts[i].saturating_add(1);
+        }
     }
 
-    /// Visits so far of the position action `a` leads to from `cell`.
+    /// Visits so far of the position action `a` leads to from `cell` (0 outside the bounds).
     #[inline]
     pub fn after(&self, cell: [i64; 3], a: usize) -> u32 {
         let m = ACTIONS[a];
         let next = [cell[0] + m[0] as i64, cell[1] + m[1] as i64, cell[2] + m[2] as i64];
-        self.counts.get(&next).copied().unwrap_or(0)
+        self.index(next).map_or(0, |i| u32::from(self.counts[i]))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Bounds;
 
     #[test]
     fn visits_are_counted_per_position() {
+        let s = Scenario::new(Bounds::default(), Vec3::new(5.0, 5.0, 10.0), Vec3::new(90.0, 90.0, 40.0), 0.5, vec![]);
         let mut v = Visits::default();
-        let start = Vec3::new(5.0, 5.0, 10.0);
-        let c = Visits::cell(Vec3::new(7.0, 4.0, 10.0), start, 1.0);
+        v.reset(&s);
+        let c = v.cell(Vec3::new(7.0, 4.0, 10.0));
         assert_eq!(c, [2, -1, 0]);
         v.visit(c);
         v.visit(c);
         // Action 9 (forward) from one behind lands on it.
         assert_eq!(v.after([1, -1, 0], 9), 2);
         assert_eq!(v.after([1, -1, 0], 10), 0);
-        v.clear();
+        // Outside the bounds nothing is counted.
+        v.visit([-10, 0, 0]);
+        assert_eq!(v.after([-11, 0, 0], 9), 0);
+        v.reset(&s);
         assert_eq!(v.after([1, -1, 0], 9), 0);
     }
 }

@@ -285,7 +285,7 @@ pub fn eval_table(v: &serde_json::Value) -> String {
     );
     let _ = writeln!(
         out,
-        "{:<11} {:>8} {:>7} {:>7} {:>7} {:>9} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10}",
+        "{:<18} {:>8} {:>7} {:>7} {:>7} {:>9} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10}",
         "planner",
         "success",
         "fixed",
@@ -306,7 +306,7 @@ pub fn eval_table(v: &serde_json::Value) -> String {
     for p in v["planners"].as_array().into_iter().flatten() {
         let _ = writeln!(
             out,
-            "{:<11} {:>7}% {:>7} {:>7} {:>7} {:>9} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10}",
+            "{:<18} {:>7}% {:>7} {:>7} {:>7} {:>9} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10}",
             p["planner"].as_str().unwrap_or("?"),
             f(&serde_json::json!(p["success_rate"].as_f64().map(|x| 100.0 * x)), 1),
             p["collisions_fixed"],

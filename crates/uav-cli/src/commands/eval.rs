@@ -1,5 +1,6 @@
 //! `uav eval RUN_DIR`: a run's policy beside its task's classical controllers on a
-//! scenario; `uav eval planner RUN_DIR`: a trained planner beside A* and APF.
+//! scenario; `uav eval planner RUN_DIR`: a trained planner beside the guided planner, A* and
+//! APF over worlds of a family, with the failure analysis.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
