@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 import uav
 
@@ -52,3 +53,25 @@ def test_trained_planner_flies(tmp_path):
     flight = uav.planner.fly("builtin:1", planner="qlearning", policy=tmp_path / "p")
     check_flight(flight, flight.path[0])
     assert flight.metrics["planner"]
+
+
+def test_family_worlds_and_the_guided_planner(tmp_path):
+    run = uav.planner.train("pedestrian", episodes_per_phase=200, seed=2, out=tmp_path / "p", curriculum="families")
+    assert run["episodes"] == 6 * 200
+    guided = uav.planner.fly("random:city:3", planner="guided", policy=tmp_path / "p")
+    assert guided.metrics["planner"] == "guided"
+    assert guided.metrics["collision"] in (None, "moving")
+    check_flight(guided, guided.path[0])
+    # The same world by name, twice, is the same world; the printed decision is selectable.
+    a = uav.planner.fly("random:city:3", planner="astar")
+    b = uav.planner.fly("random:city:3", planner="astar")
+    np.testing.assert_array_equal(a.path, b.path)
+    thesis = uav.planner.fly("random:city:3", planner="pedestrian-thesis", policy=tmp_path / "p")
+    assert thesis.metrics["planner"] == "pedestrian-thesis"
+
+
+def test_bad_family_and_curriculum_are_named(tmp_path):
+    with pytest.raises(uav.ConfigError, match="random:FAMILY:SEED"):
+        uav.planner.fly("random:town:1", planner="astar")
+    with pytest.raises(uav.ConfigError, match="--curriculum"):
+        uav.planner.train("basic", episodes_per_phase=10, out=tmp_path / "q", curriculum="hard")
