@@ -52,7 +52,7 @@ fn main() {
                 .filter(|(r, _)| r.success)
                 .fold((0.0, 0.0), |(a, b), (r, l)| (a + r.path_length_m, b + l));
             println!(
-                "{:<7} {:<60} success {:>6.1}%  fixed {:>3} moving {:>3} timeout {:>3}  length/shortest {:.3}  dec {:.2} us p99 {:.2}  route p99 {:.2} ms",
+                "{:<7} {:<60} success {:>6.1}%  fixed {:>3} moving {:>3} timeout {:>3}  length/shortest {:.3}  clearance {:.2} m  dec {:.2} us p99 {:.2}  route p99 {:.2} ms",
                 family.name(),
                 v,
                 100.0 * s.success_rate,
@@ -60,6 +60,7 @@ fn main() {
                 s.collisions_moving,
                 s.timeouts,
                 a / b,
+                s.mean_min_clearance_m,
                 s.mean_decision_us,
                 s.p99_decision_us,
                 s.p99_route_ms

@@ -30,15 +30,16 @@
 //! most; the goal itself once the waypoint is the route's end. The fixed obstacles are not
 //! encoded: the route already goes around them, and their rows would pull the UAV off it.
 //!
-//! Two masks keep the choice safe, each a map or sensor check rather than learning
-//! ([`crate::shield`]): moves whose swept sphere would touch a fixed obstacle (the map's
-//! knowledge), and, with [`GuidedConfig::shield`], moves whose swept sphere would come
-//! within [`GuidedConfig::moving_margin`] of a detected moving sphere that keeps its
-//! velocity through the step (the sensor reports each detected obstacle's position and
-//! velocity, as a tracker would; the thesis's state already quantises the heading). When
-//! every move is masked, the moving-sphere mask is dropped, then the fixed one.
+//! Masks keep the choice safe, each a map or sensor check rather than learning
+//! ([`crate::shield`]): moves whose swept sphere would come within
+//! [`GuidedConfig::fixed_margin`] of a fixed obstacle (the map's knowledge), and, with
+//! [`GuidedConfig::shield`], moves whose swept sphere would come within
+//! [`GuidedConfig::moving_margin`] of a detected moving sphere that keeps its velocity
+//! through the step (the sensor reports each detected obstacle's position and velocity, as
+//! a tracker would; the thesis's state already quantises the heading). When every move is
+//! masked, the moving-sphere mask is dropped, then the fixed margin, then the fixed mask.
 //!
-//! On 1,000 worlds of each family (README), dropping the shield let 11, 36 and 50 flights
+//! On 1,000 worlds of each family (README), dropping the shield let 11, 36 and 46 flights
 //! hit moving spheres in `sparse`, `dense` and `city`; the other settings change path
 //! lengths by a few per cent at most.
 
@@ -52,7 +53,7 @@ use crate::astar::{AStar, Replan};
 use crate::flight::{Planner, in_bounds_mask, masked_argmax};
 use crate::qplanner::argmax_towards;
 use crate::sensor::SensorGrid;
-use crate::shield::{clear_of_fixed, mask_unsafe};
+use crate::shield::{clear_of_fixed, mask_fixed, mask_unsafe};
 use crate::table::PolicyTable;
 use crate::visits::Visits;
 use crate::{Obstacle, Scenario, Vec3, World};
@@ -77,6 +78,9 @@ pub struct GuidedConfig {
     pub shield: bool,
     /// Clearance the shield keeps from moving spheres, m. Default 0.5.
     pub moving_margin: f64,
+    /// Clearance the local moves keep from fixed obstacles where they can, m (moves that
+    /// only touch-check are used when none keeps it). Default 0.25.
+    pub fixed_margin: f64,
     /// Value taken off a move per earlier visit of the position it leads to, as the
     /// pedestrian planner's [`crate::qplanner::DecisionConfig::loop_penalty`]. Default 10.
     pub loop_penalty: f64,
@@ -100,6 +104,7 @@ impl Default for GuidedConfig {
             far_destination: true,
             shield: true,
             moving_margin: 0.5,
+            fixed_margin: 0.25,
             route_step: 2.0,
             line_of_sight: false,
             loop_penalty: 10.0,
@@ -246,8 +251,8 @@ impl Planner for Guided {
         }
         // The masks: the map's fixed obstacles, then the moving spheres in range.
         let bounds = in_bounds_mask(world, pos, step);
-        let mut fixed = bounds;
-        mask_unsafe(&mut fixed, self.near.iter().map(|&i| &self.fixed[i]), world, pos, step, scenario.dt, 0.0);
+        let near = self.near.iter().map(|&i| &self.fixed[i]);
+        let (touching, fixed) = mask_fixed(bounds, near, world.uav_radius, pos, step, c.fixed_margin);
         let mut moving = fixed;
         if c.shield {
             let range2 = scenario.detection_range * scenario.detection_range;
@@ -255,7 +260,7 @@ impl Planner for Guided {
                 .obstacles
                 .iter()
                 .filter(|o| o.is_moving() && (o.closest_point(pos) - pos).length_squared() <= range2);
-            mask_unsafe(&mut moving, in_range, world, pos, step, scenario.dt, c.moving_margin);
+            mask_unsafe(&mut moving, in_range, world, pos, step, scenario.dt, 0.0, c.moving_margin);
         }
         // The loop penalty on positions flown before, as the pedestrian planner's.
         let mut score: [f64; N_ACTIONS] = std::array::from_fn(|a| f64::from(total[a]));
@@ -270,6 +275,7 @@ impl Planner for Guided {
         // move in the list.
         argmax_towards(&score, &moving, pos, destination)
             .or_else(|| argmax_towards(&score, &fixed, pos, destination))
+            .or_else(|| argmax_towards(&score, &touching, pos, destination))
             .or_else(|| masked_argmax(&score, &bounds))
             .unwrap_or(0)
     }

@@ -160,7 +160,7 @@ impl Planner for QPlanner {
         let mut mask = bounds;
         if d.shield {
             let seen = self.detections.iter().map(|x| &world.obstacles[x.obstacle]);
-            mask_unsafe(&mut mask, seen, world, pos, step, scenario.dt, d.moving_margin);
+            mask_unsafe(&mut mask, seen, world, pos, step, scenario.dt, 0.0, d.moving_margin);
             if !mask.iter().any(|&m| m) {
                 mask = bounds;
             }

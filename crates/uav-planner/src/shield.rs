@@ -83,8 +83,9 @@ fn clear_of_motion(m: &Motion, sphere_radius: f64, pos: Vec3, u: Vec3, radius: f
 }
 
 /// Clears in `mask` the moves from `pos` (steps of `step` metres lasting `dt` seconds)
-/// that would bring the UAV within `margin` of one of `obstacles`: fixed ones swept
-/// exactly (without the margin: touching is what counts), moving ones with it.
+/// that would bring the UAV within `fixed_margin` of one of the fixed `obstacles` (swept
+/// exactly) or within `moving_margin` of a moving one (following its motion).
+#[allow(clippy::too_many_arguments)]
 pub fn mask_unsafe<'o>(
     mask: &mut [bool; N_ACTIONS],
     obstacles: impl Iterator<Item = &'o Obstacle>,
@@ -92,35 +93,79 @@ pub fn mask_unsafe<'o>(
     pos: Vec3,
     step: f64,
     dt: f64,
-    margin: f64,
+    fixed_margin: f64,
+    moving_margin: f64,
 ) {
     let reach = step * 3f64.sqrt() + world.uav_radius;
     for o in obstacles {
         if o.is_moving() {
             // Nothing the sphere can do in one step reaches a move beyond this.
-            if (o.center() - pos).length() - o.bounding_radius() > reach + o.velocity().length() * dt + margin {
+            if (o.center() - pos).length() - o.bounding_radius() > reach + o.velocity().length() * dt + moving_margin {
                 continue;
             }
             let motion = o.motion(dt, &world.bounds);
             for (a, m) in mask.iter_mut().enumerate() {
                 if *m {
                     let u = offset(a) * (step / dt);
-                    *m = clear_of_motion(&motion, o.bounding_radius(), pos, u, world.uav_radius + margin);
+                    *m = clear_of_motion(&motion, o.bounding_radius(), pos, u, world.uav_radius + moving_margin);
                 }
             }
         } else {
-            let clearance = o.distance(pos) - world.uav_radius;
+            let radius = world.uav_radius + fixed_margin;
+            let clearance = o.distance(pos) - radius;
             if clearance > reach - world.uav_radius {
                 continue;
             }
             for (a, m) in mask.iter_mut().enumerate() {
                 // The clearance falls by at most the length of the move.
                 if *m && clearance <= length_in_steps(a) * step {
-                    *m = clear_of_fixed(o, pos, pos + offset(a) * step, world.uav_radius);
+                    *m = clear_of_fixed(o, pos, pos + offset(a) * step, radius);
                 }
             }
         }
     }
+}
+
+/// Two masks of the moves from `pos` against the fixed `obstacles` in one pass: `touching`
+/// clears the moves whose swept UAV sphere touches one, `kept` also those that come
+/// within `margin` of one (so `kept` implies `touching`). Both start from `mask`.
+pub fn mask_fixed<'o>(
+    mask: [bool; N_ACTIONS],
+    obstacles: impl Iterator<Item = &'o Obstacle>,
+    uav_radius: f64,
+    pos: Vec3,
+    step: f64,
+    margin: f64,
+) -> ([bool; N_ACTIONS], [bool; N_ACTIONS]) {
+    let (mut touching, mut kept) = (mask, mask);
+    let reach = step * 3f64.sqrt();
+    let wide = uav_radius + margin;
+    for o in obstacles {
+        let clearance = o.distance(pos) - wide;
+        if clearance > reach {
+            continue;
+        }
+        for a in 0..N_ACTIONS {
+            // The clearance falls by at most the length of the move.
+            if !kept[a] || clearance > length_in_steps(a) * step {
+                continue;
+            }
+            let to = pos + offset(a) * step;
+            if !clear_of_fixed(o, pos, to, wide) {
+                kept[a] = false;
+                if touching[a] && !clear_of_fixed(o, pos, to, uav_radius) {
+                    touching[a] = false;
+                }
+            }
+        }
+        // A move already refused by the margin may still touch this obstacle.
+        for a in 0..N_ACTIONS {
+            if touching[a] && !kept[a] && clearance + margin <= length_in_steps(a) * step {
+                touching[a] = clear_of_fixed(o, pos, pos + offset(a) * step, uav_radius);
+            }
+        }
+    }
+    (touching, kept)
 }
 
 #[cfg(test)]
@@ -139,7 +184,25 @@ mod tests {
         let w = World::new(Bounds::default(), 0.5, vec![wall.clone(), ball.clone()]);
         let pos = Vec3::new(20.0, 20.0, 20.0);
         let mut mask = in_bounds_mask(&w, pos, 1.0);
-        mask_unsafe(&mut mask, w.obstacles.iter(), &w, pos, 1.0, 0.5, 0.0);
+        mask_unsafe(&mut mask, w.obstacles.iter(), &w, pos, 1.0, 0.5, 0.0, 0.0);
+        // A wall whose face is 1.2 m from the UAV surface: forward touches it only with a
+        // margin. The margin keeps fewer moves, and the two fixed masks of one pass agree
+        // with the separate ones.
+        let far_wall =
+            Obstacle::fixed(ObstacleShape::Box { half_extents: [0.2, 5.0, 5.0] }, Vec3::new(21.9, 20.0, 20.0));
+        let w = World::new(Bounds::default(), 0.5, vec![far_wall]);
+        let (mut near, mut wide) = (in_bounds_mask(&w, pos, 1.0), in_bounds_mask(&w, pos, 1.0));
+        mask_unsafe(&mut near, w.obstacles.iter(), &w, pos, 1.0, 0.5, 0.0, 0.0);
+        mask_unsafe(&mut wide, w.obstacles.iter(), &w, pos, 1.0, 0.5, 0.3, 0.3);
+        assert!(near[9] && !wide[9]);
+        assert!(wide.iter().zip(&near).all(|(&x, &y)| !x || y));
+        let fixed_only: Vec<&Obstacle> = w.obstacles.iter().collect();
+        let start = in_bounds_mask(&w, pos, 1.0);
+        let (touching, kept) = mask_fixed(start, fixed_only.iter().copied(), 0.5, pos, 1.0, 0.3);
+        let (mut t2, mut k2) = (start, start);
+        mask_unsafe(&mut t2, fixed_only.iter().copied(), &w, pos, 1.0, 0.5, 0.0, 0.0);
+        mask_unsafe(&mut k2, fixed_only.iter().copied(), &w, pos, 1.0, 0.5, 0.3, 0.0);
+        assert_eq!((touching, kept), (t2, k2));
         let mut kept = 0;
         for (a, &m) in mask.iter().enumerate() {
             let sweep = w.sweep(pos, pos + offset(a) * 1.0, 0.5, false);
