@@ -31,7 +31,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{PlannerError, Result};
-use crate::random::{RandomScenarioConfig, random};
+use crate::random::{RandomScenarioConfig, moving_sphere, random, uniform};
 use crate::scenario::{ObstacleSpec, Scenario};
 use crate::{Bounds, ObstacleShape, Vec3};
 
@@ -152,10 +152,6 @@ const UAV_RADIUS: f64 = 0.5;
 /// How often the fixed obstacles are drawn again when they leave no route.
 const REDRAWS: usize = 50;
 
-fn uniform(rng: &mut ChaCha8Rng, r: [f64; 2]) -> f64 {
-    if r[1] > r[0] { rng.random_range(r[0]..r[1]) } else { r[0] }
-}
-
 /// The world of `family` and `seed`, with a route around its fixed obstacles guaranteed
 /// (see the module docs).
 pub fn family_scenario(family: Family, seed: u64) -> Scenario {
@@ -195,7 +191,7 @@ fn draw(cfg: &FamilyConfig, rng: &mut ChaCha8Rng) -> Scenario {
     let mut obstacles = fixed_obstacles(cfg, rng, b, start, goal);
     if rng.random::<f64>() < cfg.moving_probability {
         for _ in 0..cfg.moving {
-            if let Some(o) = moving_sphere(cfg, rng, b, start) {
+            if let Some(o) = moving_sphere(rng, b, start, cfg.moving_radius, cfg.moving_speed, MOVING_CLEARANCE) {
                 obstacles.push(o);
             }
         }
@@ -259,25 +255,6 @@ fn fixed_obstacles(cfg: &FamilyConfig, rng: &mut ChaCha8Rng, b: Bounds, start: V
         }
     }
     out
-}
-
-fn moving_sphere(cfg: &FamilyConfig, rng: &mut ChaCha8Rng, b: Bounds, start: Vec3) -> Option<ObstacleSpec> {
-    for _ in 0..100 {
-        let r = uniform(rng, cfg.moving_radius);
-        let lo = b.min + Vec3::splat(r);
-        let hi = b.max - Vec3::splat(r);
-        let c = Vec3::new(uniform(rng, [lo.x, hi.x]), uniform(rng, [lo.y, hi.y]), uniform(rng, [lo.z, hi.z]));
-        // A uniform direction by rejection from the cube.
-        let mut dir = Vec3::ZERO;
-        while !(0.01..=1.0).contains(&dir.length_squared()) {
-            dir = Vec3::new(uniform(rng, [-1.0, 1.0]), uniform(rng, [-1.0, 1.0]), uniform(rng, [-1.0, 1.0]));
-        }
-        let v = dir.normalize() * uniform(rng, cfg.moving_speed);
-        if (c - start).length() - r > MOVING_CLEARANCE {
-            return Some(ObstacleSpec { shape: ObstacleShape::Sphere { radius: r }, center: c, velocity: Some(v) });
-        }
-    }
-    None
 }
 
 #[cfg(test)]

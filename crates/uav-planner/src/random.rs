@@ -65,7 +65,7 @@ impl Default for RandomScenarioConfig {
     }
 }
 
-fn uniform(rng: &mut ChaCha8Rng, r: [f64; 2]) -> f64 {
+pub(crate) fn uniform(rng: &mut ChaCha8Rng, r: [f64; 2]) -> f64 {
     if r[1] > r[0] { rng.random_range(r[0]..r[1]) } else { r[0] }
 }
 
@@ -125,27 +125,39 @@ pub fn random(seed: u64, cfg: &RandomScenarioConfig) -> Scenario {
         }
     }
     for _ in 0..cfg.moving {
-        for _ in 0..100 {
-            let r = uniform(&mut rng, cfg.moving_radius);
-            let c = point(&mut rng, b.min + Vec3::splat(r), b.max - Vec3::splat(r));
-            // A uniform direction: a normal draw would need rand_distr; rejection from the
-            // cube is exact and cheap.
-            let mut dir = Vec3::ZERO;
-            while !(0.01..=1.0).contains(&dir.length_squared()) {
-                dir = point(&mut rng, Vec3::splat(-1.0), Vec3::splat(1.0));
-            }
-            let v = dir.normalize() * uniform(&mut rng, cfg.moving_speed);
-            if (c - start).length() - r > cfg.moving_clearance {
-                obstacles.push(ObstacleSpec {
-                    shape: ObstacleShape::Sphere { radius: r },
-                    center: c,
-                    velocity: Some(v),
-                });
-                break;
-            }
+        if let Some(o) = moving_sphere(&mut rng, b, start, cfg.moving_radius, cfg.moving_speed, cfg.moving_clearance) {
+            obstacles.push(o);
         }
     }
     Scenario::new(b, start, goal, cfg.uav_radius, obstacles)
+}
+
+/// A moving sphere of radius and speed uniform in their ranges, its centre uniform inside
+/// `b` and more than `clearance` (surface to point) from `start`, its direction uniform;
+/// up to 100 draws, else `None`.
+pub(crate) fn moving_sphere(
+    rng: &mut ChaCha8Rng,
+    b: Bounds,
+    start: Vec3,
+    radius: [f64; 2],
+    speed: [f64; 2],
+    clearance: f64,
+) -> Option<ObstacleSpec> {
+    for _ in 0..100 {
+        let r = uniform(rng, radius);
+        let c = point(rng, b.min + Vec3::splat(r), b.max - Vec3::splat(r));
+        // A uniform direction: a normal draw would need rand_distr; rejection from the
+        // cube is exact and cheap.
+        let mut dir = Vec3::ZERO;
+        while !(0.01..=1.0).contains(&dir.length_squared()) {
+            dir = point(rng, Vec3::splat(-1.0), Vec3::splat(1.0));
+        }
+        let v = dir.normalize() * uniform(rng, speed);
+        if (c - start).length() - r > clearance {
+            return Some(ObstacleSpec { shape: ObstacleShape::Sphere { radius: r }, center: c, velocity: Some(v) });
+        }
+    }
+    None
 }
 
 #[cfg(test)]

@@ -220,8 +220,11 @@ impl TrainedPlanner {
         let table_path = dir.join(TABLE_FILE);
         let bytes = self.to_bytes();
         // Atomically: a crash or a full disk never leaves a truncated table under the name.
-        uav_rl::policy::write_atomic(&table_path, &bytes)
-            .map_err(|e| PlannerError::Io { path: table_path.display().to_string(), message: e.to_string() })?;
+        uav_rl::policy::write_atomic(&table_path, &bytes).map_err(|e| match e {
+            // The path is the error's own; the message alone, so it is not named twice.
+            uav_rl::RlError::Io { path, message } => PlannerError::Io { path, message },
+            other => PlannerError::Io { path: table_path.display().to_string(), message: other.to_string() },
+        })?;
         let curves_path = dir.join(CURVES_FILE);
         std::fs::write(&curves_path, self.curves.to_csv()).map_err(|e| PlannerError::io(&curves_path, e))?;
         Ok(SavedPolicy { table_path, table_bytes: bytes.len() as u64, curves_path })
