@@ -277,7 +277,7 @@ pub fn eval_table(v: &serde_json::Value) -> String {
         v["count"],
         v["family"].as_str().unwrap_or("?"),
         v["seed"],
-        v["seed"].as_u64().unwrap_or(0) + v["count"].as_u64().unwrap_or(0),
+        v["seed"].as_u64().unwrap_or(0).wrapping_add(v["count"].as_u64().unwrap_or(0)),
         v["world"]["bounds_m"][0],
         v["world"]["bounds_m"][1],
         v["world"]["bounds_m"][2],
