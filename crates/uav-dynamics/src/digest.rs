@@ -50,6 +50,12 @@ impl Digest {
         d.value()
     }
 
+    /// The digest of `bytes` as the files that carry one write it: `fnv1a64:` and 16
+    /// lower-case hex digits (a policy's `weights_digest`, a checkpoint's `config_digest`).
+    pub fn tagged_hex(bytes: &[u8]) -> String {
+        format!("fnv1a64:{:016x}", Self::of_bytes(bytes))
+    }
+
     /// Feeds every value of a slice (a state vector's `as_slice()`).
     #[inline]
     pub fn push_all(&mut self, values: &[f64]) {
@@ -87,6 +93,7 @@ mod tests {
         d.push(1.0);
         assert_eq!(Digest::of_bytes(&1.0f64.to_le_bytes()), d.value());
         assert_eq!(Digest::of_bytes(b""), 0xcbf29ce484222325);
+        assert_eq!(Digest::tagged_hex(b""), "fnv1a64:cbf29ce484222325");
     }
 
     #[test]

@@ -70,7 +70,7 @@ pub struct PolicyMeta {
 
 /// The [`PolicyMeta::weights_digest`] of a weights file's bytes.
 pub fn weights_digest(safetensors: &[u8]) -> String {
-    format!("fnv1a64:{:016x}", uav_dynamics::digest::Digest::of_bytes(safetensors))
+    uav_dynamics::digest::Digest::tagged_hex(safetensors)
 }
 
 /// Paths of the two files of a policy whose stem is `path` (with or without extension).

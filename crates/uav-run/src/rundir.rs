@@ -240,7 +240,7 @@ pub struct CheckpointInfo {
 
 /// The digest of a `config.toml`'s text, as [`CheckpointInfo::config_digest`] holds it.
 pub fn config_digest(text: &str) -> String {
-    format!("fnv1a64:{:016x}", uav_dynamics::digest::Digest::of_bytes(text.as_bytes()))
+    uav_dynamics::digest::Digest::tagged_hex(text.as_bytes())
 }
 
 /// The [`CheckpointInfo`] beside checkpoint `ckpt`, when there is a readable one (runs
