@@ -65,6 +65,15 @@ impl PartialOrd for Open {
     }
 }
 
+/// The lattice `start + step * k` of the positions where the UAV sphere fits inside the
+/// bounds: the lowest offsets `k` and the node count per axis (at least 1).
+pub(crate) fn lattice_range(s: &Scenario, step: f64) -> ([i64; 3], [i64; 3]) {
+    let r = s.uav_radius;
+    let lo: [i64; 3] = std::array::from_fn(|i| ((s.bounds.min[i] + r - s.start[i]) / step).ceil() as i64);
+    let hi: [i64; 3] = std::array::from_fn(|i| ((s.bounds.max[i] - r - s.start[i]) / step).floor() as i64);
+    (lo, std::array::from_fn(|i| (hi[i] - lo[i] + 1).max(1)))
+}
+
 #[derive(Debug, Clone, Default)]
 struct Lattice {
     origin: Vec3,
@@ -92,9 +101,7 @@ impl Lattice {
     fn new(s: &Scenario, world: &World, margin: f64) -> Self {
         let step = s.step_length();
         let r = s.uav_radius;
-        let lo: [i64; 3] = std::array::from_fn(|i| ((s.bounds.min[i] + r - s.start[i]) / step).ceil() as i64);
-        let hi: [i64; 3] = std::array::from_fn(|i| ((s.bounds.max[i] - r - s.start[i]) / step).floor() as i64);
-        let n: [i64; 3] = std::array::from_fn(|i| (hi[i] - lo[i] + 1).max(1));
+        let (lo, n) = lattice_range(s, step);
         let count = (n[0] * n[1] * n[2]) as usize;
         let cn: [i64; 3] = std::array::from_fn(|i| (n[i] + CELL - 1) / CELL);
         Self {

@@ -46,20 +46,11 @@ pub const PLANNER_NAMES: &str = "qlearning, pedestrian, qlearning-thesis, pedest
 impl std::str::FromStr for PlannerKind {
     type Err = PlannerError;
     fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "qlearning" => Ok(Self::Qlearning),
-            "pedestrian" => Ok(Self::Pedestrian),
-            "astar" => Ok(Self::Astar),
-            "apf" => Ok(Self::Apf),
-            "guided" => Ok(Self::Guided),
-            "qlearning-thesis" => Ok(Self::QlearningThesis),
-            "pedestrian-thesis" => Ok(Self::PedestrianThesis),
-            _ => Err(PlannerError::InvalidConfig {
-                key: "planner".into(),
-                value: s.into(),
-                accepted: PLANNER_NAMES.into(),
-            }),
-        }
+        Self::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| PlannerError::InvalidConfig {
+            key: "planner".into(),
+            value: s.into(),
+            accepted: PLANNER_NAMES.into(),
+        })
     }
 }
 
@@ -104,6 +95,17 @@ pub fn make_planner(kind: PlannerKind, policy: Option<&TrainedPlanner>) -> Resul
 }
 
 impl PlannerKind {
+    /// Every planner, in the order of [`PLANNER_NAMES`].
+    pub const ALL: [PlannerKind; 7] = [
+        Self::Qlearning,
+        Self::Pedestrian,
+        Self::QlearningThesis,
+        Self::PedestrianThesis,
+        Self::Guided,
+        Self::Astar,
+        Self::Apf,
+    ];
+
     /// Its name on the command line.
     pub fn name(self) -> &'static str {
         match self {
@@ -126,33 +128,18 @@ impl PlannerKind {
 /// The scenario named on the command line: `builtin:N`, `random:SEED` (drawn with
 /// `random_cfg`), `random:FAMILY:SEED` (a world of [`Family`]) or a JSON file's path.
 pub fn scenario_from_spec(spec: &str, random_cfg: &RandomScenarioConfig) -> Result<Scenario> {
+    let bad = |accepted: String| PlannerError::InvalidConfig { key: "scenario".into(), value: spec.into(), accepted };
     if let Some((family, seed)) = spec.strip_prefix("random:").and_then(|r| r.split_once(':')) {
-        let family: Family = family.parse().map_err(|_| PlannerError::InvalidConfig {
-            key: "scenario".into(),
-            value: spec.into(),
-            accepted: format!("random:FAMILY:SEED with FAMILY one of {FAMILY_NAMES}"),
-        })?;
-        let seed = seed.parse::<u64>().map_err(|_| PlannerError::InvalidConfig {
-            key: "scenario".into(),
-            value: spec.into(),
-            accepted: "random:FAMILY:SEED with an unsigned integer seed".into(),
-        })?;
+        let family: Family =
+            family.parse().map_err(|_| bad(format!("random:FAMILY:SEED with FAMILY one of {FAMILY_NAMES}")))?;
+        let seed = seed.parse::<u64>().map_err(|_| bad("random:FAMILY:SEED with an unsigned integer seed".into()))?;
         return Ok(family_scenario(family, seed));
     }
     if let Some(n) = spec.strip_prefix("builtin:") {
-        let n = n.parse::<usize>().map_err(|_| PlannerError::InvalidConfig {
-            key: "scenario".into(),
-            value: spec.into(),
-            accepted: format!("builtin:1..={N_BUILTIN}"),
-        })?;
-        return builtin(n);
+        return builtin(n.parse::<usize>().map_err(|_| bad(format!("builtin:1..={N_BUILTIN}")))?);
     }
     if let Some(seed) = spec.strip_prefix("random:") {
-        let seed = seed.parse::<u64>().map_err(|_| PlannerError::InvalidConfig {
-            key: "scenario".into(),
-            value: spec.into(),
-            accepted: "random:SEED with an unsigned integer seed".into(),
-        })?;
+        let seed = seed.parse::<u64>().map_err(|_| bad("random:SEED with an unsigned integer seed".into()))?;
         return Ok(random(seed, random_cfg));
     }
     Scenario::from_json_file(spec)
@@ -443,4 +430,19 @@ pub fn table_3_3(qlearning: &TrainedPlanner, pedestrian: &TrainedPlanner) -> Res
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn planner_names_parse_and_the_list_names_them_all() {
+        let names: Vec<&str> = PlannerKind::ALL.iter().map(|k| k.name()).collect();
+        assert_eq!(names.join(", "), PLANNER_NAMES);
+        for k in PlannerKind::ALL {
+            assert_eq!(k.name().parse::<PlannerKind>().unwrap(), k);
+        }
+        assert!("rrt".parse::<PlannerKind>().unwrap_err().to_string().contains(PLANNER_NAMES));
+    }
 }

@@ -265,11 +265,7 @@ impl Planner for Guided {
         // The loop penalty on positions flown before, as the pedestrian planner's.
         let mut score: [f64; N_ACTIONS] = std::array::from_fn(|a| f64::from(total[a]));
         if c.loop_penalty > 0.0 {
-            let here = self.visits.cell(pos);
-            self.visits.visit(here);
-            for (a, v) in score.iter_mut().enumerate() {
-                *v -= c.loop_penalty * f64::from(self.visits.after(here, a));
-            }
+            self.visits.penalise(pos, c.loop_penalty, &mut score);
         }
         // Ties (rows never updated for some moves) go towards the waypoint, not to the first
         // move in the list.

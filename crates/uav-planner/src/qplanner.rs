@@ -170,11 +170,7 @@ impl Planner for QPlanner {
         }
         let mut score: [f64; N_ACTIONS] = std::array::from_fn(|a| f64::from(total[a]));
         if d.loop_penalty > 0.0 {
-            let here = self.visits.cell(pos);
-            self.visits.visit(here);
-            for (a, v) in score.iter_mut().enumerate() {
-                *v -= d.loop_penalty * f64::from(self.visits.after(here, a));
-            }
+            self.visits.penalise(pos, d.loop_penalty, &mut score);
         }
         if d.tie_break { argmax_towards(&score, &mask, pos, scenario.goal) } else { masked_argmax(&score, &mask) }
             .unwrap_or(0)

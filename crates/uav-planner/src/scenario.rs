@@ -120,6 +120,14 @@ impl Scenario {
         self.detection_range / 6.0
     }
 
+    /// The nodes of the lattice of the step length over the bounds (an upper estimate of
+    /// the A* lattice's, which leaves out the UAV radius at the faces): what the
+    /// validation bounds and evaluations report as the world's size.
+    pub fn lattice_nodes(&self) -> f64 {
+        let extent = self.bounds.max - self.bounds.min;
+        (0..3).map(|i| (extent[i] / self.step_length()).floor() + 1.0).product()
+    }
+
     /// Whether the UAV at `pos` has reached the goal.
     pub fn reached(&self, pos: Vec3) -> bool {
         goal_reached(pos, self.goal, self.goal_tolerance())
@@ -239,7 +247,7 @@ impl Scenario {
         // The A* baseline holds the lattice of the step length over the bounds; a step far
         // smaller than the area would make it larger than any machine's memory.
         let extent = self.bounds.max - self.bounds.min;
-        let nodes: f64 = (0..3).map(|i| (extent[i] / self.step_length()).floor() + 1.0).product();
+        let nodes = self.lattice_nodes();
         if nodes.is_nan() || nodes > MAX_LATTICE_NODES as f64 {
             return Err(PlannerError::scenario(
                 "uav_speed",

@@ -111,17 +111,22 @@ pub fn mask_unsafe<'o>(
                 }
             }
         } else {
-            let radius = world.uav_radius + fixed_margin;
-            let clearance = o.distance(pos) - radius;
-            if clearance > reach - world.uav_radius {
-                continue;
-            }
-            for (a, m) in mask.iter_mut().enumerate() {
-                // The clearance falls by at most the length of the move.
-                if *m && clearance <= length_in_steps(a) * step {
-                    *m = clear_of_fixed(o, pos, pos + offset(a) * step, radius);
-                }
-            }
+            mask_moves_near(mask, o, pos, step, world.uav_radius + fixed_margin);
+        }
+    }
+}
+
+/// Clears in `mask` the moves from `pos` whose swept sphere of `radius` touches the fixed
+/// obstacle `o`; only moves longer than the clearance at `pos` are checked, since the
+/// clearance falls by at most the length of the move.
+fn mask_moves_near(mask: &mut [bool; N_ACTIONS], o: &Obstacle, pos: Vec3, step: f64, radius: f64) {
+    let clearance = o.distance(pos) - radius;
+    if clearance > step * 3f64.sqrt() {
+        return;
+    }
+    for (a, m) in mask.iter_mut().enumerate() {
+        if *m && clearance <= length_in_steps(a) * step {
+            *m = clear_of_fixed(o, pos, pos + offset(a) * step, radius);
         }
     }
 }
@@ -138,32 +143,13 @@ pub fn mask_fixed<'o>(
     margin: f64,
 ) -> ([bool; N_ACTIONS], [bool; N_ACTIONS]) {
     let (mut touching, mut kept) = (mask, mask);
-    let reach = step * 3f64.sqrt();
-    let wide = uav_radius + margin;
     for o in obstacles {
-        let clearance = o.distance(pos) - wide;
-        if clearance > reach {
-            continue;
-        }
-        for a in 0..N_ACTIONS {
-            // The clearance falls by at most the length of the move.
-            if !kept[a] || clearance > length_in_steps(a) * step {
-                continue;
-            }
-            let to = pos + offset(a) * step;
-            if !clear_of_fixed(o, pos, to, wide) {
-                kept[a] = false;
-                if touching[a] && !clear_of_fixed(o, pos, to, uav_radius) {
-                    touching[a] = false;
-                }
-            }
-        }
-        // A move already refused by the margin may still touch this obstacle.
-        for a in 0..N_ACTIONS {
-            if touching[a] && !kept[a] && clearance + margin <= length_in_steps(a) * step {
-                touching[a] = clear_of_fixed(o, pos, pos + offset(a) * step, uav_radius);
-            }
-        }
+        mask_moves_near(&mut kept, o, pos, step, uav_radius + margin);
+        // A move kept with the margin clears this obstacle without it too; the others are
+        // checked without it.
+        let mut refused: [bool; N_ACTIONS] = std::array::from_fn(|a| touching[a] && !kept[a]);
+        mask_moves_near(&mut refused, o, pos, step, uav_radius);
+        touching = std::array::from_fn(|a| touching[a] && (kept[a] || refused[a]));
     }
     (touching, kept)
 }

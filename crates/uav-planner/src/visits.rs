@@ -22,12 +22,9 @@ pub struct Visits {
 impl Visits {
     /// Forgets every visit and sizes the grid for a flight of `scenario`.
     pub fn reset(&mut self, scenario: &Scenario) {
-        let (s, r, step) = (scenario, scenario.uav_radius, scenario.step_length());
-        self.start = s.start;
-        self.step = step;
-        self.lo = std::array::from_fn(|i| ((s.bounds.min[i] + r - s.start[i]) / step).ceil() as i64);
-        let hi: [i64; 3] = std::array::from_fn(|i| ((s.bounds.max[i] - r - s.start[i]) / step).floor() as i64);
-        self.n = std::array::from_fn(|i| (hi[i] - self.lo[i] + 1).max(1));
+        self.start = scenario.start;
+        self.step = scenario.step_length();
+        (self.lo, self.n) = crate::astar::lattice_range(scenario, self.step);
         self.counts.clear();
         // Bounded by the scenario's validation (MAX_LATTICE_NODES).
         self.counts.resize((self.n[0] * self.n[1] * self.n[2]) as usize, 0);
@@ -51,6 +48,16 @@ impl Visits {
     pub fn visit(&mut self, cell: [i64; 3]) {
         if let Some(i) = self.index(cell) {
             self.counts[i] = self.counts[i].saturating_add(1);
+        }
+    }
+
+    /// Counts a visit of `pos` and takes `penalty` per earlier visit of its target position
+    /// off each move's score: the loop penalty of the learned planners' decision.
+    pub fn penalise(&mut self, pos: Vec3, penalty: f64, score: &mut [f64; crate::actions::N_ACTIONS]) {
+        let here = self.cell(pos);
+        self.visit(here);
+        for (a, v) in score.iter_mut().enumerate() {
+            *v -= penalty * f64::from(self.after(here, a));
         }
     }
 

@@ -252,7 +252,7 @@ pub fn eval_planner(run_dir: &Path, opts: &PlannerEvalOptions, progress: &Progre
     counter.lock().unwrap_or_else(|p| p.into_inner()).finish();
     let s = &scenarios[0];
     let extent = s.bounds.size();
-    let nodes: f64 = (0..3).map(|i| (extent[i] / s.step_length()).floor() + 1.0).product();
+    let nodes = s.lattice_nodes();
     Ok(serde_json::json!({
         "family": opts.family.name(),
         "count": opts.count,
