@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
+use crate::layout::Layout;
 use crate::telemetry::{Frame, Geometry};
 
 /// A space of observations or actions.
@@ -152,6 +153,11 @@ pub trait Env {
     /// [`Env::info`] scalars only; every task overrides it with its bodies and clock.
     fn telemetry(&self, frame: &mut Frame) {
         frame.scalars_from(self.info());
+    }
+    /// How a viewer should group the scalars [`Env::telemetry`] logs into plots (see
+    /// [`crate::layout`]). Default: none declared, the viewers group them by unit.
+    fn layout(&self) -> Layout {
+        Layout::default()
     }
     /// The physical range that actions in `[-1, 1]` are scaled to, per dimension (for the
     /// policy file). Default: `[-1, 1]` itself.

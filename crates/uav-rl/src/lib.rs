@@ -9,6 +9,7 @@ pub mod env;
 pub mod error;
 pub mod eval;
 pub mod export;
+pub mod layout;
 pub mod learner;
 pub mod nn;
 pub mod noise;

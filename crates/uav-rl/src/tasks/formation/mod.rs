@@ -59,6 +59,7 @@ use uav_dynamics::trajectories::{Trajectory, TrajectoryPoint};
 
 use crate::env::{AgentOutcome, Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
 use crate::error::{Result, RlError};
+use crate::layout::{Layout, Plot};
 use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape, ned_to_enu};
 
 pub use config::{
@@ -407,6 +408,21 @@ impl Env for FormationEnv {
             );
         }
         frame.scalars_from(&self.info);
+    }
+
+    /// The slot error per follower, the commanded accelerations per axis (north, east,
+    /// down, as the kinematics act), and every vehicle's down coordinate.
+    fn layout(&self) -> Layout {
+        let each = |suffix: &str| (1..=FOLLOWERS).map(|i| format!("f{i}_{suffix}")).collect::<Vec<_>>();
+        let mut altitude = vec!["leader_z_m".to_string()];
+        altitude.extend(each("z_m"));
+        Layout::new([
+            Plot::new("slot error", "m", each("err_m")),
+            Plot::new("acceleration north", "m/s²", each("ax_mps2")),
+            Plot::new("acceleration east", "m/s²", each("ay_mps2")),
+            Plot::new("acceleration down", "m/s²", each("az_mps2")),
+            Plot::new("position down (NED z)", "m", altitude),
+        ])
     }
 
     fn episode_metric_names(&self) -> Vec<&'static str> {

@@ -60,6 +60,7 @@ pub use reference::{Profile, ProfileKind};
 
 use crate::env::{Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
 use crate::error::{Result, RlError};
+use crate::layout::{Layout, Plot};
 use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape, ned_to_enu};
 use observation::{LatObservation, LonObservation};
 use reward::RewardTerms;
@@ -513,6 +514,33 @@ impl Env for FtcEnv {
                 .with_half_size([20.0, 15.0, 4.0]),
         );
         frame.scalars_from(self.info());
+    }
+
+    /// Each controlled state against its reference (Figs. 5.3-5.6), the surface commands
+    /// beside the surfaces' positions, the robust terms' estimates η (5.19-5.23), whether
+    /// the fault is active, and the reward terms.
+    fn layout(&self) -> Layout {
+        let reward = ["reward_error", "reward_rate", "reward_eta", "reward_bonus", "reward_penalty"];
+        match self.axis {
+            Axis::Lon => Layout::new([
+                Plot::new("altitude", "m", ["h_m", "h_ref_m"]),
+                Plot::new("pitch", "rad", ["theta_rad"]),
+                Plot::new("elevator", "rad", ["elevator_cmd_rad", "elevator_rad"]),
+                Plot::new("throttle", "", ["throttle"]),
+                Plot::new("robust term η", "", ["eta_e"]),
+                Plot::new("fault active (0 or 1)", "", ["fault_active"]),
+                Plot::new("reward terms", "", reward),
+            ]),
+            Axis::Lat => Layout::new([
+                Plot::new("heading", "rad", ["psi_rad", "psi_ref_rad"]),
+                Plot::new("bank", "rad", ["phi_rad", "phi_ref_rad"]),
+                Plot::new("aileron", "rad", ["aileron_cmd_rad", "aileron_rad"]),
+                Plot::new("rudder", "rad", ["rudder_cmd_rad", "rudder_rad"]),
+                Plot::new("robust terms η", "", ["eta_a", "eta_r"]),
+                Plot::new("fault active (0 or 1)", "", ["fault_active"]),
+                Plot::new("reward terms", "", reward),
+            ]),
+        }
     }
 
     fn physical_action_bounds(&self) -> (Vec<f32>, Vec<f32>) {

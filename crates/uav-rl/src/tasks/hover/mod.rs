@@ -57,6 +57,7 @@ pub use config::{HoverConfig, HoverReward};
 
 use crate::env::{Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
 use crate::error::{Result, RlError};
+use crate::layout::{Layout, Plot};
 use crate::tasks::episode_log::EpisodeLog;
 use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape, ned_to_enu};
 
@@ -423,6 +424,16 @@ impl Env for Hover {
             self.config.reach_radius_m,
         ));
         frame.scalars_from(&self.info);
+    }
+
+    /// Distance to the waypoint, speed, the commanded accelerations and the reward terms.
+    fn layout(&self) -> Layout {
+        Layout::new([
+            Plot::new("distance to the waypoint", "m", ["distance_m"]),
+            Plot::new("speed", "m/s", ["speed_m_s"]),
+            Plot::new("commanded acceleration", "m/s²", ["accel_cmd_x", "accel_cmd_y", "accel_cmd_z"]),
+            Plot::new("reward terms", "", ["r_progress", "r_speed", "r_action", "r_time", "r_event"]),
+        ])
     }
 
     fn physical_action_bounds(&self) -> (Vec<f32>, Vec<f32>) {

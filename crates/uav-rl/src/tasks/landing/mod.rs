@@ -68,6 +68,7 @@ pub use reward::{RewardConfig, RewardTerms, StepEvent};
 
 use crate::env::{Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
 use crate::error::{Result, RlError};
+use crate::layout::{Layout, Plot};
 use crate::tasks::episode_log::EpisodeLog;
 use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape, ned_to_enu};
 use outcome::Outcome;
@@ -573,6 +574,22 @@ impl Env for Landing {
                 .with_velocity(ned_to_enu(p.velocity(tp).into())),
         );
         frame.scalars_from(&self.info);
+        // The deck stays level on the ground, so the UAV's rate down is its sink rate
+        // towards it.
+        frame.scalar("sink_rate_m_s", s.velocity_earth().z);
+    }
+
+    /// Height above the deck, horizontal error and sink rate (Fig. 4.28's quantities),
+    /// the commanded and applied accelerations, and the reward terms.
+    fn layout(&self) -> Layout {
+        Layout::new([
+            Plot::new("height above the deck", "m", ["height_above_deck_m"]),
+            Plot::new("horizontal error", "m", ["horizontal_error_m"]),
+            Plot::new("sink rate", "m/s", ["sink_rate_m_s"]),
+            Plot::new("commanded acceleration", "m/s²", ["accel_cmd_x", "accel_cmd_y", "accel_cmd_z"]),
+            Plot::new("applied acceleration", "m/s²", ["accel_applied_x", "accel_applied_y", "accel_applied_z"]),
+            Plot::new("reward terms", "", ["r_distance", "r_smooth", "r_closing", "r_penalty", "r_bonus"]),
+        ])
     }
 
     fn physical_action_bounds(&self) -> (Vec<f32>, Vec<f32>) {

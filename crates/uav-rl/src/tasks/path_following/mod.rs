@@ -59,6 +59,7 @@ pub use paths::{Path, Tracking, TrainingPaths};
 
 use crate::env::{Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
 use crate::error::{Result, RlError};
+use crate::layout::{Layout, Plot};
 use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape, ned_to_enu};
 
 /// The lateral model serialised as its config and state, so that a checkpoint carries the
@@ -422,6 +423,16 @@ impl Env for PathFollowing {
                 .with_velocity(ned_to_enu([v[0], v[1], 0.0])),
         );
         frame.scalars_from(&self.info);
+    }
+
+    /// The cross-track error, the course error beside the yaw command the agent chose,
+    /// and the distance to the next waypoint.
+    fn layout(&self) -> Layout {
+        Layout::new([
+            Plot::new("cross-track error", "m", ["cross_track_m"]),
+            Plot::new("course error and yaw command", "rad", ["course_error_rad", "yaw_command_rad"]),
+            Plot::new("distance to the next waypoint", "m", ["to_next_m"]),
+        ])
     }
 
     fn episode_metric_names(&self) -> Vec<&'static str> {

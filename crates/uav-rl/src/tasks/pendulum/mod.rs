@@ -24,6 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::env::{Env, ResetOptions, Space, StepOutcome};
 use crate::error::{Result, RlError};
+use crate::layout::{Layout, Plot};
 use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape};
 
 /// Gravity (m/s²).
@@ -152,6 +153,14 @@ impl Env for Pendulum {
         );
         frame.scalar("theta_rad", self.th);
         frame.scalar("theta_dot_rad_s", self.thdot);
+    }
+
+    /// The angle and the angular rate, each in its own plot.
+    fn layout(&self) -> Layout {
+        Layout::new([
+            Plot::new("angle from upright", "rad", ["theta_rad"]),
+            Plot::new("angular rate", "rad/s", ["theta_dot_rad_s"]),
+        ])
     }
 
     fn physical_action_bounds(&self) -> (Vec<f32>, Vec<f32>) {
