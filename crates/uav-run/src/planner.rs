@@ -11,6 +11,7 @@ use uav_planner::{
     FAMILY_NAMES, Family, Planner, PlannerError, PlannerKind, RandomScenarioConfig, RewardKind, TrainConfig,
     TrainedPlanner, fly, make_planner, scenario_from_spec, train_with,
 };
+use uav_rl::layout::{Layout, Plot};
 
 use crate::progress::{CounterSpec, Progress};
 
@@ -373,6 +374,10 @@ fn log_flight(
         f.scalar("clearance_m", world.clearance(result.path[k]));
         f.scalar("distance_to_goal_m", (scenario.goal - result.path[k]).length());
     };
+    rec.set_layout(Layout::new([
+        Plot::new("clearance to the nearest obstacle", "m", ["clearance_m"]),
+        Plot::new("distance to the goal", "m", ["distance_to_goal_m"]),
+    ]));
     rec.begin_scene(geometry, 0, 0, |f| fill(f, &world, 0))?;
     for k in 1..result.path.len() {
         world.advance(scenario.dt);

@@ -58,6 +58,45 @@ pub fn recordings(target: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// The MCAP logs of `target` (a run or evaluation directory, or an `.mcap` file), each with
+/// the Foxglove layout file written beside it when it closed.
+pub fn foxglove_layouts(target: &Path) -> Result<Vec<(PathBuf, PathBuf)>> {
+    let logs: Vec<PathBuf> = if target.is_file() && target.extension().is_some_and(|e| e == "mcap") {
+        vec![target.to_path_buf()]
+    } else {
+        recordings(target)
+            .map_err(|_| {
+                RunError::usage(format!(
+                    "'{}' holds no recording (accepted: a run directory, an evaluation directory or an .mcap file)",
+                    target.display()
+                ))
+            })?
+            .iter()
+            .map(|rrd| rrd.with_extension("mcap"))
+            .filter(|m| m.is_file())
+            .collect()
+    };
+    let mut out = Vec::new();
+    for mcap in logs {
+        let layout = crate::sinks::foxglove_layout::path_for(&mcap);
+        if !layout.is_file() {
+            return Err(RunError::usage(format!(
+                "'{}' has no Foxglove layout beside it ('{}' is written when the recording closes; was the run interrupted or written by an older version?)",
+                mcap.display(),
+                layout.display()
+            )));
+        }
+        out.push((mcap, layout));
+    }
+    if out.is_empty() {
+        return Err(RunError::usage(format!(
+            "'{}' holds no MCAP log (was it written with log.mcap = false?)",
+            target.display()
+        )));
+    }
+    Ok(out)
+}
+
 fn viewer() -> PathBuf {
     std::env::var_os("UAV_RERUN").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("rerun"))
 }

@@ -14,6 +14,11 @@ pub struct ViewArgs {
     /// Print the viewer command instead of starting it.
     #[arg(long)]
     print: bool,
+    /// Print, for Foxglove, each MCAP log of the target with the layout file written beside
+    /// it (`log.foxglove-layout.json`: Layouts -> Import from file), instead of starting
+    /// the Rerun viewer.
+    #[arg(long, conflicts_with = "print")]
+    foxglove_layout: bool,
 }
 
 #[derive(Debug, Args)]
@@ -43,5 +48,11 @@ pub fn plot(args: PlotArgs) -> Result<()> {
 
 /// `uav view`.
 pub fn view(args: ViewArgs) -> Result<()> {
+    if args.foxglove_layout {
+        for (mcap, layout) in uav_run::view::foxglove_layouts(&args.target)? {
+            println!("{}\t{}", mcap.display(), layout.display());
+        }
+        return Ok(());
+    }
     uav_run::view::view(&args.target, args.print)
 }

@@ -8,6 +8,9 @@
 //! | `/metrics` | `uav.Scalars` | every logged step: the task's scalars, `episode`, `step` |
 //! | `/train/episodes` | `uav.EpisodeMetrics` | every episode: return, length, success, task metrics |
 //!
+//! Beside the file, `<stem>.foxglove-layout.json` is written when the recording closes: a
+//! Foxglove layout of the same views as the Rerun blueprint ([`super::foxglove_layout`]).
+//!
 //! A metadata record `uav.run` holds the task, algorithm, seed, version and resolved
 //! config. Message log times are the recording clock (see [`super`]) in nanoseconds.
 //!
@@ -18,7 +21,7 @@
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::error::{Context, Result, RunError};
 use mcap::records::{MessageHeader, Metadata};
@@ -27,7 +30,8 @@ use serde_json::json;
 use uav_rl::telemetry::{Frame, Geometry};
 
 use super::foxglove::{self, push_number, push_string};
-use super::{EpisodeStart, RunMeta, Sink};
+use super::layout::ResolvedLayout;
+use super::{EpisodeStart, RunMeta, Sink, foxglove_layout};
 
 /// A body's poses over a logged episode: position and orientation `[x, y, z, w]`.
 type Poses = Vec<([f64; 3], [f64; 4])>;
@@ -50,6 +54,8 @@ pub struct McapSink {
     pending_scene: Option<Geometry>,
     trajectories: BTreeMap<String, Poses>,
     last_time_ns: u64,
+    path: PathBuf,
+    training: bool,
 }
 
 impl std::fmt::Debug for McapSink {
@@ -118,6 +124,8 @@ impl McapSink {
             pending_scene: None,
             trajectories: BTreeMap::new(),
             last_time_ns: 0,
+            path: path.to_path_buf(),
+            training: meta.kind == "train",
         })
     }
 
@@ -210,6 +218,14 @@ impl Sink for McapSink {
         // Stamped with the last logged frame's time, so the stream stays ordered in time.
         let t = self.last_time_ns;
         self.write_buf(self.episodes, t)
+    }
+
+    fn layout(&mut self, layout: &ResolvedLayout) -> Result<()> {
+        let path = foxglove_layout::path_for(&self.path);
+        let trajectories: Vec<&str> = self.trajectory_channels.keys().map(String::as_str).collect();
+        let text = serde_json::to_string_pretty(&foxglove_layout::layout_json(layout, &trajectories, self.training))
+            .map_err(|e| RunError::failed(format!("cannot write {}: {e}", path.display())))?;
+        std::fs::write(&path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
     }
 
     fn finish(&mut self) -> Result<()> {

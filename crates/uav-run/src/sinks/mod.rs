@@ -14,8 +14,11 @@
 //! environment step and the episode index are timelines (Rerun) or fields (MCAP) too.
 
 pub mod foxglove;
+pub mod foxglove_layout;
+pub mod layout;
 pub mod mcap;
 pub mod rerun;
+pub mod rerun_blueprint;
 pub mod trace;
 
 use std::path::{Path, PathBuf};
@@ -23,12 +26,18 @@ use std::path::{Path, PathBuf};
 use crate::error::Result;
 use serde::{Deserialize, Serialize};
 use uav_rl::Env;
+use uav_rl::layout::Layout;
 use uav_rl::telemetry::{Frame, Geometry};
+
+use layout::{LayoutTracker, ResolvedLayout};
 
 use crate::error::RunError;
 
 /// Simulated seconds between two logged episodes on the recording clock.
 pub const EPISODE_GAP_S: f64 = 1.0;
+
+/// The scalar every logged step carries: the episode's own clock, s.
+pub const EPISODE_TIME: &str = "episode_time_s";
 
 /// What a run logs besides `metrics.csv` (config section `[log]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -101,6 +110,12 @@ pub trait Sink {
     /// Any episode (logged or not) ended with these figures (return, length, success,
     /// task metrics).
     fn episode_metrics(&mut self, episode: u64, step: u64, values: &[(String, f64)]) -> Result<()>;
+    /// How the recording is to be shown, once all of it has been logged (called just
+    /// before [`Sink::finish`]). Default: nothing to write.
+    fn layout(&mut self, layout: &ResolvedLayout) -> Result<()> {
+        let _ = layout;
+        Ok(())
+    }
     /// Writes everything out and closes the file.
     fn finish(&mut self) -> Result<()>;
 }
@@ -126,6 +141,7 @@ pub struct Recorder {
     /// The first logged episode's trace, for the plots.
     pub trace: Option<trace::Trace>,
     keep_trace: bool,
+    layout: LayoutTracker,
 }
 
 impl std::fmt::Debug for Recorder {
@@ -161,6 +177,7 @@ impl Recorder {
             frames: 0,
             trace: None,
             keep_trace,
+            layout: LayoutTracker::default(),
         }
     }
 
@@ -195,7 +212,16 @@ impl Recorder {
             self.active = None;
             return Ok(());
         }
+        if self.layout.declared.is_none() {
+            self.layout.declared = Some(env.layout());
+        }
         self.begin_scene(env.geometry(), episode, step, |f| env.telemetry(f))
+    }
+
+    /// The plots of what is logged, for something that is not an [`Env`] (a planner's
+    /// flight); an [`Env`]'s own come with its first logged episode.
+    pub fn set_layout(&mut self, layout: Layout) {
+        self.layout.declared = Some(layout);
     }
 
     /// Starts logging episode `episode` of something that is not an [`Env`] (a planner's
@@ -211,6 +237,7 @@ impl Recorder {
         self.offset_s = self.clock_s + EPISODE_GAP_S;
         self.frames = 0;
         let start = EpisodeStart { episode, step, time_s: self.offset_s, geometry: &geometry };
+        self.layout.scene(&geometry);
         for s in &mut self.sinks {
             s.begin_episode(&start)?;
         }
@@ -242,7 +269,8 @@ impl Recorder {
         fill(&mut self.frame);
         // A task without a clock gets one second per step.
         let own = self.frame.sim_time.unwrap_or(self.frames as f64);
-        self.frame.scalar("episode_time_s", own);
+        self.frame.scalar(EPISODE_TIME, own);
+        self.layout.frame(&self.frame);
         self.clock_s = self.offset_s + own;
         self.frames += 1;
         for s in &mut self.sinks {
@@ -263,16 +291,23 @@ impl Recorder {
             }
             self.active = None;
         }
+        if !self.sinks.is_empty() {
+            self.layout.episode(values);
+        }
         for s in &mut self.sinks {
             s.episode_metrics(episode, step, values)?;
         }
         Ok(())
     }
 
-    /// Closes every file.
+    /// Writes how the recording is to be shown, then closes every file.
     pub fn finish(&mut self) -> Result<()> {
+        let layout = self.layout.resolve();
         for s in &mut self.sinks {
-            s.finish()?;
+            // A layout that cannot be written does not keep the file from closing.
+            let written = s.layout(&layout);
+            let closed = s.finish();
+            written.and(closed)?;
         }
         self.sinks.clear();
         Ok(())

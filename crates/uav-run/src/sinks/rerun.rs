@@ -7,6 +7,7 @@
 //! | `world/geometry/<name>` | `Boxes3D`, `Ellipsoids3D`, `Cylinders3D`, `LineStrips3D`, `Points3D` | each logged episode's start |
 //! | `world/bodies/<name>` | `Transform3D` | every logged step |
 //! | `world/bodies/<name>/marker` | `Boxes3D` | once per body |
+//! | `world/bodies/<name>/dot` | `Points3D` (a few pixels wide at any zoom) | once per body |
 //! | `world/trajectories/episode_<n>/<name>` | `LineStrips3D` | each logged episode's end |
 //! | `metrics/<name>` | `Scalars` | every logged step (reward terms, errors, actions, faults) |
 //! | `metrics/episodes/<name>` | `Scalars` | every episode (return, length, success, task metrics) |
@@ -16,19 +17,20 @@
 //! Timelines: `step` (global environment step, the default one: every entity, per-step or
 //! per-episode, has it), `sim_time` (the recording clock of [`super`], seconds; logged steps
 //! only) and `episode`. Each episode's trajectory has its own entity, so the
-//! 3-D view tells episodes apart and shows how the paths changed over training. A default
-//! blueprint puts the 3-D view beside the two time-series views.
+//! 3-D view tells episodes apart and shows how the paths changed over training. When the
+//! recording closes, its blueprint is written from the task's layout
+//! ([`super::rerun_blueprint`]): the scene framed on what it held, one plot per group of
+//! scalars that share a meaning and a unit, the learning curves apart.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 use crate::error::{Context, Result, RunError};
-use rerun::blueprint::{
-    Blueprint, BlueprintActivation, Horizontal, Spatial3DView, TimePanel, TimeSeriesView, Vertical,
-};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use uav_rl::telemetry::{Frame, Shape};
 
+use super::layout::ResolvedLayout;
+use super::rerun_blueprint::{self, EntityPaths};
 use super::{EpisodeStart, RunMeta, Sink};
 
 fn color(c: [u8; 4]) -> rerun::Color {
@@ -49,6 +51,12 @@ pub struct RerunSink {
     series: BTreeMap<String, ScalarColumns>,
     /// Frames in those buffers.
     buffered: usize,
+    /// A training's recording (learning curves first) rather than an evaluation's.
+    training: bool,
+    /// The episode figures drawn as points so far (evaluations).
+    figures: BTreeSet<String>,
+    /// The logged episode the buffers belong to.
+    episode: u64,
 }
 
 /// Frames buffered before they are sent as columns: one chunk per entity instead of one
@@ -118,12 +126,12 @@ impl std::fmt::Debug for RerunSink {
 }
 
 /// Entity-path part for a free-form name (Rerun splits paths on `/` and escapes the rest).
-fn part(name: &str) -> String {
+pub(super) fn part(name: &str) -> String {
     name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect()
 }
 
 impl RerunSink {
-    /// Creates `path` and logs the run's description and the default blueprint.
+    /// Creates `path` and logs the run's description.
     pub fn create(path: &Path, meta: &RunMeta) -> Result<Self> {
         // Fail now, with the OS's reason, when the file cannot be created: the recording
         // stream opens its file on a thread of its own.
@@ -133,19 +141,6 @@ impl RerunSink {
             .save(path)?;
         rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
         rec.log_static("run/config", &rerun::TextDocument::new(meta.config_toml.clone()))?;
-        let blueprint = Blueprint::new(Horizontal::new([
-            Spatial3DView::new("scene").with_origin("world").into(),
-            Vertical::new([
-                TimeSeriesView::new("step scalars")
-                    .with_origin("metrics")
-                    .with_contents(["+ $origin/**", "- $origin/episodes/**"])
-                    .into(),
-                TimeSeriesView::new("episodes").with_origin("metrics/episodes").into(),
-            ])
-            .into(),
-        ]))
-        .with_time_panel(TimePanel::new().with_timeline("step"));
-        blueprint.send(&rec, BlueprintActivation { make_active: true, make_default: true })?;
         Ok(Self {
             rec: Some(rec),
             markers: BTreeSet::new(),
@@ -153,6 +148,9 @@ impl RerunSink {
             poses: BTreeMap::new(),
             series: BTreeMap::new(),
             buffered: 0,
+            training: meta.kind == "train",
+            figures: BTreeSet::new(),
+            episode: 0,
         })
     }
 
@@ -195,6 +193,7 @@ impl RerunSink {
 
 impl Sink for RerunSink {
     fn begin_episode(&mut self, start: &EpisodeStart<'_>) -> Result<()> {
+        self.episode = start.episode;
         self.set_time(start.episode, start.step, start.time_s)?;
         self.trajectories.clear();
         let rec = self.rec()?;
@@ -225,7 +224,12 @@ impl Sink for RerunSink {
                     if *closed && let Some(&first) = strip.first() {
                         strip.push(first);
                     }
-                    rec.log(path, &rerun::LineStrips3D::new([strip]).with_colors([c]))?
+                    rec.log(
+                        path,
+                        &rerun::LineStrips3D::new([strip])
+                            .with_radii([rerun::Radius::new_ui_points(1.5)])
+                            .with_colors([c]),
+                    )?
                 }
                 Shape::Points { points, radius } => rec.log(
                     path,
@@ -242,6 +246,14 @@ impl Sink for RerunSink {
                 self.rec()?.log_static(
                     format!("world/bodies/{}/marker", part(&b.name)),
                     &rerun::Boxes3D::from_half_sizes([v3(b.half_size)]).with_colors([color(b.kind.color())]),
+                )?;
+                // The marker is to scale, a few pixels in a scene of hundreds of metres; the
+                // dot keeps every vehicle in sight at any zoom.
+                self.rec()?.log_static(
+                    format!("world/bodies/{}/dot", part(&b.name)),
+                    &rerun::Points3D::new([[0.0f32; 3]])
+                        .with_radii([rerun::Radius::new_ui_points(5.0)])
+                        .with_colors([color(b.kind.color())]),
                 )?;
                 self.markers.insert(b.name.to_string());
             }
@@ -280,7 +292,9 @@ impl Sink for RerunSink {
         for (name, (pts, c)) in &self.trajectories {
             rec.log(
                 format!("world/trajectories/episode_{episode:06}/{}", part(name)),
-                &rerun::LineStrips3D::new([pts.clone()]).with_colors([color(*c)]),
+                &rerun::LineStrips3D::new([pts.clone()])
+                    .with_radii([rerun::Radius::new_ui_points(1.5)])
+                    .with_colors([color(*c)]),
             )?;
         }
         rec.log("log/episodes", &rerun::TextLog::new(format!("episode {episode} ends at step {step}")))?;
@@ -289,20 +303,40 @@ impl Sink for RerunSink {
     }
 
     fn episode_metrics(&mut self, episode: u64, step: u64, values: &[(String, f64)]) -> Result<()> {
-        let rec = self.rec()?;
-        // Episodes that are not logged in full have no place on the recording clock.
-        rec.disable_timeline("sim_time");
+        let rec = self.rec.as_ref().ok_or_else(|| RunError::failed("the Rerun recording is already closed"))?;
+        if self.training {
+            // Episodes that are not logged in full have no place on the recording clock.
+            rec.disable_timeline("sim_time");
+        }
+        // An evaluation logs every episode in full: its figures stay on the recording clock
+        // at the episode's end, where the views of an evaluation look.
         rec.set_time_sequence("step", step as i64);
         rec.set_time_sequence("episode", episode as i64);
         for (name, v) in values {
             if v.is_finite() {
-                rec.log(format!("metrics/episodes/{}", part(name)), &rerun::Scalars::single(*v))?;
+                let path = format!("metrics/episodes/{}", part(name));
+                // An evaluation has a figure or two per name: points, which a line of one
+                // sample would not show.
+                if !self.training && self.figures.insert(name.clone()) {
+                    rec.log_static(path.as_str(), &rerun::SeriesPoints::new().with_marker_sizes([6.0]))?;
+                }
+                rec.log(path, &rerun::Scalars::single(*v))?;
             }
         }
         Ok(())
     }
 
+    fn layout(&mut self, layout: &ResolvedLayout) -> Result<()> {
+        let step = |n: &str| format!("metrics/{}", part(n));
+        let episode = |n: &str| format!("metrics/episodes/{}", part(n));
+        rerun_blueprint::send(self.rec()?, layout, &EntityPaths { step: &step, episode: &episode }, self.training)
+    }
+
     fn finish(&mut self) -> Result<()> {
+        // The steps of an episode that the run ended in the middle of (a training's last).
+        if self.rec.is_some() && self.buffered > 0 {
+            self.flush_columns(self.episode)?;
+        }
         let Some(rec) = self.rec.take() else { return Ok(()) };
         // The recording is written by threads of the Rerun SDK, whose own flush and close
         // wait without a bound: on a full disk or a stalled file system they would hold the

@@ -190,9 +190,15 @@ impl<E: Env + Clone + Serialize> TrainObserver<E> for RunObserver<'_> {
     }
 
     fn on_episode(&mut self, r: &EpisodeRecord) -> uav_rl::Result<()> {
-        self.recorder
-            .end(r.episode, r.step, &episode_values(r.episode_return, r.length, &r.info, &self.metric_names))
-            .map_err(|e| sink_error(self.dir, e))?;
+        let mut values = episode_values(r.episode_return, r.length, &r.info, &self.metric_names);
+        // The recordings' learning curves show the losses of the episode's last update too.
+        if let Some(u) = r.last_update {
+            values.push(("critic_loss".into(), f64::from(u.critic_loss)));
+            if let Some(a) = u.actor_loss {
+                values.push(("actor_loss".into(), f64::from(a)));
+            }
+        }
+        self.recorder.end(r.episode, r.step, &values).map_err(|e| sink_error(self.dir, e))?;
         let (critic, actor) = match r.last_update {
             Some(u) => (u.critic_loss.to_string(), u.actor_loss.map(|a| a.to_string()).unwrap_or_default()),
             None => (String::new(), String::new()),
