@@ -7,8 +7,9 @@ VIEWER_URL is where a web viewer is hosted (`rerun --serve-web`); the recording 
 from here over HTTP, so that the viewer opens it as a file (with the blueprint inside it)
 rather than as a live stream. The page is driven over the DevTools protocol on a pipe
 (`--remote-debugging-pipe`, so the standard library suffices): loaded, then captured every
-few seconds until two captures in a row are the same image (the viewer has read the file,
-applied the blueprint and stopped redrawing) or the time runs out. Every wait is bounded;
+few seconds until two captures in a row are the same image of a drawn viewer (the viewer
+has read the file, applied the blueprint and stopped redrawing; a loading or welcome page
+is a much smaller image) or the time runs out. Every wait is bounded;
 exit code 1 when the page never settles or Chromium fails.
 """
 
@@ -27,6 +28,11 @@ import tempfile
 import threading
 import time
 import urllib.parse
+
+
+# A drawn viewer (scene, plots, text) is several hundred kB as PNG at 1600 x 900; its
+# loading and welcome pages are under 60 kB.
+DRAWN_BYTES = 150_000
 
 
 class CorsHandler(http.server.SimpleHTTPRequestHandler):
@@ -122,11 +128,13 @@ def main() -> int:
     a = ap.parse_args()
     width, height = (int(v) for v in a.size.lower().split("x"))
     rrd = os.path.abspath(a.rrd)
-    server = serve(os.path.dirname(rrd))
-    file_url = f"http://127.0.0.1:{server.server_address[1]}/{urllib.parse.quote(os.path.basename(rrd))}"
-    url = f"{a.viewer.rstrip('/')}/?url={urllib.parse.quote(file_url, safe='')}&renderer=webgl"
     with tempfile.TemporaryDirectory() as profile:
+        # Chromium first: starting a process while another thread runs (the file server)
+        # can deadlock the child.
         b = Browser(a.chromium, width, height, profile)
+        server = serve(os.path.dirname(rrd))
+        file_url = f"http://127.0.0.1:{server.server_address[1]}/{urllib.parse.quote(os.path.basename(rrd))}"
+        url = f"{a.viewer.rstrip('/')}/?url={urllib.parse.quote(file_url, safe='')}&renderer=webgl"
         try:
             page = next(t for t in b.call("Target.getTargets")["targetInfos"] if t["type"] == "page")
             session = b.call("Target.attachToTarget", {"targetId": page["targetId"], "flatten": True})["sessionId"]
@@ -138,7 +146,7 @@ def main() -> int:
             last = None
             while True:
                 png = base64.b64decode(b.call("Page.captureScreenshot", {"format": "png"}, session, timeout=60)["data"])
-                if png == last:
+                if png == last and len(png) >= DRAWN_BYTES:
                     break
                 last = png
                 if time.monotonic() - start > a.timeout:

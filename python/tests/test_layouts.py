@@ -108,6 +108,13 @@ def test_evaluation_and_flight_recordings_carry_layouts(tmp_path, uav_bin):
 def test_view_foxglove_layout_refuses_what_has_none(tmp_path, uav_bin):
     if not uav_bin:
         pytest.skip("the uav command is not built (the test command builds it)")
-    p = subprocess.run([uav_bin, "view", str(tmp_path), "--foxglove-layout"], capture_output=True, text=True)
-    assert p.returncode == 2, p
-    assert str(tmp_path) in p.stderr and "no recording" in p.stderr
+    cases = {
+        tmp_path: "holds no MCAP log",
+        tmp_path / "missing": "does not exist",
+    }
+    (tmp_path / "config.toml").write_text("")
+    cases[tmp_path / "config.toml"] = "is not an MCAP log"
+    for target, says in cases.items():
+        p = subprocess.run([uav_bin, "view", str(target), "--foxglove-layout"], capture_output=True, text=True)
+        assert p.returncode == 2, p
+        assert str(target) in p.stderr and says in p.stderr, p.stderr

@@ -17,84 +17,64 @@ pub fn install_hint() -> String {
     format!("install the matching viewer with: pip install 'rerun-sdk=={RERUN_MINOR}.*'  (then run: rerun FILE.rrd)")
 }
 
-/// The `.rrd` files of `target`: the file itself, or a directory's `log.rrd` followed by
-/// the logs of its resumed segments (`log-from-step-N.rrd`) in order.
-pub fn recordings(target: &Path) -> Result<Vec<PathBuf>> {
+/// The files of `target` that end in `.ext`: the file itself, or a directory's `log.ext`
+/// followed by the logs of its resumed segments (`log-from-step-N.ext`) in order. `what`
+/// names them in errors (`a Rerun recording`), `flag` is the setting that turns them off.
+fn logs(target: &Path, ext: &str, what: &str, flag: &str) -> Result<Vec<PathBuf>> {
+    let accepted = format!("accepted: a run directory, an evaluation directory or an .{ext} file");
     if target.is_file() {
-        if target.extension().is_some_and(|e| e == "rrd") {
+        if target.extension().is_some_and(|e| e == ext) {
             return Ok(vec![target.to_path_buf()]);
         }
-        return Err(RunError::usage(format!(
-            "'{}' is not a Rerun recording (accepted: an .rrd file or a run directory)",
-            target.display()
-        )));
+        return Err(RunError::usage(format!("'{}' is not {what} ({accepted})", target.display())));
     }
     if !target.is_dir() {
-        return Err(RunError::usage(format!(
-            "'{}' does not exist (accepted: a run directory, an evaluation directory or an .rrd file)",
-            target.display()
-        )));
+        return Err(RunError::usage(format!("'{}' does not exist ({accepted})", target.display())));
     }
     let mut files: Vec<PathBuf> = std::fs::read_dir(target)
         .with_context(|| format!("cannot list {}", target.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "rrd"))
+        .filter(|p| p.extension().is_some_and(|e| e == ext))
         .collect();
-    // `log.rrd` first, then the resumed segments by their starting step.
-    files.sort_by_key(|p| {
-        let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or_default().to_string();
-        let step = stem.strip_prefix("log-from-step-").and_then(|n| n.parse::<u64>().ok());
-        (stem != "log", step.unwrap_or(u64::MAX), stem)
-    });
+    files.sort_by_key(|p| segment_order(p));
     if files.is_empty() {
         let evals = target.join("eval");
         let hint =
             if evals.is_dir() { format!("; evaluations are in {}/<name>", evals.display()) } else { String::new() };
         return Err(RunError::usage(format!(
-            "'{}' holds no Rerun recording (no .rrd file; was it written with log.rerun = false?){hint}",
-            target.display()
+            "'{}' holds no {} (no .{ext} file; was it written with {flag} = false?){hint}",
+            target.display(),
+            what.trim_start_matches("a ").trim_start_matches("an ")
         )));
     }
     Ok(files)
 }
 
-/// The MCAP logs of `target` (a run or evaluation directory, or an `.mcap` file), each with
-/// the Foxglove layout file written beside it when it closed.
-pub fn foxglove_layouts(target: &Path) -> Result<Vec<(PathBuf, PathBuf)>> {
-    let logs: Vec<PathBuf> = if target.is_file() && target.extension().is_some_and(|e| e == "mcap") {
-        vec![target.to_path_buf()]
-    } else {
-        recordings(target)
-            .map_err(|_| {
-                RunError::usage(format!(
-                    "'{}' holds no recording (accepted: a run directory, an evaluation directory or an .mcap file)",
-                    target.display()
-                ))
-            })?
-            .iter()
-            .map(|rrd| rrd.with_extension("mcap"))
-            .filter(|m| m.is_file())
-            .collect()
-    };
-    let mut out = Vec::new();
-    for mcap in logs {
-        let layout = crate::sinks::foxglove_layout::path_for(&mcap);
-        if !layout.is_file() {
-            return Err(RunError::usage(format!(
-                "'{}' has no Foxglove layout beside it ('{}' is written when the recording closes; was the run interrupted or written by an older version?)",
-                mcap.display(),
-                layout.display()
-            )));
-        }
-        out.push((mcap, layout));
-    }
-    if out.is_empty() {
-        return Err(RunError::usage(format!(
-            "'{}' holds no MCAP log (was it written with log.mcap = false?)",
-            target.display()
-        )));
-    }
-    Ok(out)
+/// The `.rrd` files of `target`: the file itself, or a directory's `log.rrd` followed by
+/// the logs of its resumed segments (`log-from-step-N.rrd`) in order.
+pub fn recordings(target: &Path) -> Result<Vec<PathBuf>> {
+    logs(target, "rrd", "a Rerun recording", "log.rerun")
+}
+
+/// The MCAP logs of `target` (a run or evaluation directory, or an `.mcap` file) with the
+/// Foxglove layout file written beside each when it closed (`None`: the log has none, as a
+/// run killed before the close or written by an older version).
+pub fn foxglove_layouts(target: &Path) -> Result<Vec<(PathBuf, Option<PathBuf>)>> {
+    Ok(logs(target, "mcap", "an MCAP log", "log.mcap")?
+        .into_iter()
+        .map(|mcap| {
+            let layout = crate::sinks::foxglove_layout::path_for(&mcap);
+            let layout = layout.is_file().then_some(layout);
+            (mcap, layout)
+        })
+        .collect())
+}
+
+/// `log.*` first, then the resumed segments `log-from-step-N.*` by their starting step.
+fn segment_order(p: &Path) -> (bool, u64, String) {
+    let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or_default().to_string();
+    let step = stem.strip_prefix("log-from-step-").and_then(|n| n.parse::<u64>().ok());
+    (stem != "log", step.unwrap_or(u64::MAX), stem)
 }
 
 fn viewer() -> PathBuf {

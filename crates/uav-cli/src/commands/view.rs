@@ -8,7 +8,8 @@ use uav_run::{Result, RunError};
 
 #[derive(Debug, Args)]
 pub struct ViewArgs {
-    /// A run directory, an evaluation directory (RUN_DIR/eval/NAME) or an .rrd file.
+    /// A run directory, an evaluation directory (RUN_DIR/eval/NAME), or an .rrd file (an
+    /// .mcap file with --foxglove-layout).
     #[arg(value_name = "RUN_DIR")]
     target: PathBuf,
     /// Print the viewer command instead of starting it.
@@ -49,8 +50,22 @@ pub fn plot(args: PlotArgs) -> Result<()> {
 /// `uav view`.
 pub fn view(args: ViewArgs) -> Result<()> {
     if args.foxglove_layout {
-        for (mcap, layout) in uav_run::view::foxglove_layouts(&args.target)? {
-            println!("{}\t{}", mcap.display(), layout.display());
+        let logs = uav_run::view::foxglove_layouts(&args.target)?;
+        let mut missing = 0;
+        for (mcap, layout) in &logs {
+            match layout {
+                Some(layout) => println!("{}\t{}", mcap.display(), layout.display()),
+                None => {
+                    missing += 1;
+                    eprintln!(
+                        "warning: {} has no Foxglove layout beside it (it is written when the recording closes: was the run killed, or written by an older version?)",
+                        mcap.display()
+                    );
+                }
+            }
+        }
+        if missing == logs.len() {
+            return Err(RunError::usage(format!("no MCAP log of '{}' has its Foxglove layout", args.target.display())));
         }
         return Ok(());
     }

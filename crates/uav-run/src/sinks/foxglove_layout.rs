@@ -22,6 +22,7 @@ use serde_json::{Value, json};
 use uav_rl::layout::Plot;
 
 use super::layout::ResolvedLayout;
+use super::rerun_blueprint::PALETTE;
 
 /// The layout file of the MCAP file `mcap`: `log.mcap` -> `log.foxglove-layout.json`.
 pub fn path_for(mcap: &Path) -> PathBuf {
@@ -34,12 +35,22 @@ pub const STEP_TOPIC: &str = "/metrics";
 /// The topic every plot of per-episode figures reads.
 pub const EPISODE_TOPIC: &str = "/train/episodes";
 
+/// A plot panel. Per-step scalars are drawn against the log time (the recording clock);
+/// per-episode figures against their `step` field, since a training's episodes that are not
+/// logged in full share the log time of the last logged frame.
 fn plot_panel(plot: &Plot, topic: &str) -> Value {
     let paths: Vec<Value> = plot
         .series
         .iter()
-        .map(|s| json!({ "value": format!("{topic}.{s}"), "enabled": true, "timestampMethod": "receiveTime", "label": s }))
+        .zip(PALETTE.iter().cycle())
+        .map(|(s, c)| {
+            json!({
+                "value": format!("{topic}.{s}"), "enabled": true, "timestampMethod": "receiveTime", "label": s,
+                "color": format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+            })
+        })
         .collect();
+    let per_episode = topic == EPISODE_TOPIC;
     json!({
         "foxglovePanelTitle": plot.label(),
         "title": plot.label(),
@@ -49,9 +60,9 @@ fn plot_panel(plot: &Plot, topic: &str) -> Value {
         "showLegend": true,
         "legendDisplay": "floating",
         "showPlotValuesInLegend": false,
-        "isSynced": true,
-        "xAxisVal": "timestamp",
-        "sidebarDimension": 240
+        "isSynced": !per_episode,
+        "xAxisVal": if per_episode { "custom" } else { "timestamp" },
+        "xAxisPath": if per_episode { json!({ "value": format!("{EPISODE_TOPIC}.step"), "enabled": true }) } else { Value::Null }
     })
 }
 
@@ -82,9 +93,11 @@ pub fn layout_json(layout: &ResolvedLayout, trajectories: &[&str], training: boo
     for b in trajectories {
         topics.insert(format!("/trajectory/{b}"), json!({ "visible": true }));
     }
-    let (target, distance, phi) = match layout.camera {
-        Some(c) => (c.target, c.distance, 90.0 - c.elevation_deg),
-        None => ([0.0; 3], 20.0, 55.0),
+    // Foxglove's orbit: `phi` down from the vertical, `thetaOffset` about the vertical
+    // (counter-clockwise from the x axis, as the azimuth), both in degrees.
+    let (target, distance, phi, theta) = match layout.camera {
+        Some(c) => (c.target, c.distance, 90.0 - c.elevation_deg, c.azimuth_deg),
+        None => ([0.0; 3], 20.0, 55.0, 235.0),
     };
     config.insert(
         "3D!scene".into(),
@@ -93,7 +106,7 @@ pub fn layout_json(layout: &ResolvedLayout, trajectories: &[&str], training: boo
                 "perspective": true,
                 "distance": distance,
                 "phi": phi,
-                "thetaOffset": 45.0,
+                "thetaOffset": theta,
                 "target": [0.0, 0.0, 0.0],
                 "targetOffset": target,
                 "targetOrientation": [0.0, 0.0, 0.0, 1.0],
@@ -158,41 +171,41 @@ pub fn layout_json(layout: &ResolvedLayout, trajectories: &[&str], training: boo
     })
 }
 
-/// Every message path the layout's plots read, `(topic, field)`.
-pub fn message_paths(layout: &Value) -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    if let Some(config) = layout["configById"].as_object() {
-        for (id, panel) in config {
-            if !id.starts_with("Plot!") {
-                continue;
-            }
-            for p in panel["paths"].as_array().into_iter().flatten() {
-                if let Some((topic, field)) = p["value"].as_str().and_then(|v| v.rsplit_once('.')) {
-                    out.push((topic.to_string(), field.to_string()));
-                }
-            }
-        }
-    }
-    out
-}
-
-/// Every panel id the mosaic tree places.
-pub fn placed_panels(tree: &Value) -> Vec<String> {
-    match tree {
-        Value::String(id) => vec![id.clone()],
-        Value::Object(m) => {
-            let mut v = placed_panels(&m["first"]);
-            v.extend(placed_panels(&m["second"]));
-            v
-        }
-        _ => Vec::new(),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::super::layout::Camera;
     use super::*;
+
+    /// Every message path the layout's plots read, `(topic, field)`.
+    fn message_paths(layout: &Value) -> Vec<(String, String)> {
+        let mut out = Vec::new();
+        if let Some(config) = layout["configById"].as_object() {
+            for (id, panel) in config {
+                if !id.starts_with("Plot!") {
+                    continue;
+                }
+                for p in panel["paths"].as_array().into_iter().flatten() {
+                    if let Some((topic, field)) = p["value"].as_str().and_then(|v| v.rsplit_once('.')) {
+                        out.push((topic.to_string(), field.to_string()));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Every panel id the mosaic tree places.
+    fn placed_panels(tree: &Value) -> Vec<String> {
+        match tree {
+            Value::String(id) => vec![id.clone()],
+            Value::Object(m) => {
+                let mut v = placed_panels(&m["first"]);
+                v.extend(placed_panels(&m["second"]));
+                v
+            }
+            _ => Vec::new(),
+        }
+    }
 
     fn layout(n_plots: usize, n_curves: usize) -> ResolvedLayout {
         let plot = |i: usize| Plot::new(format!("p{i}"), "m", [format!("s{i}_m")]);
@@ -221,6 +234,10 @@ mod tests {
         assert_eq!(v["configById"]["3D!scene"]["followTf"], "world");
         assert_eq!(v["configById"]["3D!scene"]["topics"]["/trajectory/uav"]["visible"], true);
         assert_eq!(v["configById"]["Plot!uav0"]["title"], "p0 (m)");
+        // The episodes' figures against their step, the steps' scalars against the clock.
+        assert_eq!(v["configById"]["Plot!uav0"]["xAxisVal"], "timestamp");
+        assert_eq!(v["configById"]["Plot!uav1"]["xAxisVal"], "custom");
+        assert_eq!(v["configById"]["Plot!uav1"]["xAxisPath"]["value"], "/train/episodes.step");
     }
 
     #[test]

@@ -142,6 +142,8 @@ pub struct Recorder {
     pub trace: Option<trace::Trace>,
     keep_trace: bool,
     layout: LayoutTracker,
+    /// Whether the layout of the first logged step has been written.
+    provisional: bool,
 }
 
 impl std::fmt::Debug for Recorder {
@@ -178,6 +180,7 @@ impl Recorder {
             trace: None,
             keep_trace,
             layout: LayoutTracker::default(),
+            provisional: false,
         }
     }
 
@@ -237,14 +240,27 @@ impl Recorder {
         self.offset_s = self.clock_s + EPISODE_GAP_S;
         self.frames = 0;
         let start = EpisodeStart { episode, step, time_s: self.offset_s, geometry: &geometry };
-        self.layout.scene(&geometry);
+        if !self.sinks.is_empty() {
+            self.layout.scene(&geometry);
+        }
         for s in &mut self.sinks {
             s.begin_episode(&start)?;
         }
         if self.keep_trace && self.trace.is_none() {
             self.trace = Some(trace::Trace::new(episode, geometry));
         }
-        self.record(episode, step, fill)
+        self.record(episode, step, fill)?;
+        if !self.provisional {
+            // The layout of what the first step logged, so that a run killed before its
+            // files close still opens arranged; the one of the whole recording replaces it
+            // at the close.
+            self.provisional = true;
+            let layout = self.layout.resolve();
+            for s in &mut self.sinks {
+                s.layout(&layout)?;
+            }
+        }
+        Ok(())
     }
 
     /// A step was taken: logs it when its episode is being logged.
@@ -270,7 +286,9 @@ impl Recorder {
         // A task without a clock gets one second per step.
         let own = self.frame.sim_time.unwrap_or(self.frames as f64);
         self.frame.scalar(EPISODE_TIME, own);
-        self.layout.frame(&self.frame);
+        if !self.sinks.is_empty() {
+            self.layout.frame(&self.frame);
+        }
         self.clock_s = self.offset_s + own;
         self.frames += 1;
         for s in &mut self.sinks {
@@ -303,12 +321,17 @@ impl Recorder {
     /// Writes how the recording is to be shown, then closes every file.
     pub fn finish(&mut self) -> Result<()> {
         let layout = self.layout.resolve();
+        let mut first_error = Ok(());
         for s in &mut self.sinks {
-            // A layout that cannot be written does not keep the file from closing.
+            // A layout that cannot be written keeps neither this file nor the others from
+            // closing; the first error is the run's.
             let written = s.layout(&layout);
             let closed = s.finish();
-            written.and(closed)?;
+            if first_error.is_ok() {
+                first_error = written.and(closed);
+            }
         }
+        first_error?;
         self.sinks.clear();
         Ok(())
     }

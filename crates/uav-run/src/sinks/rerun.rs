@@ -30,7 +30,7 @@ use rerun::{RecordingStream, RecordingStreamBuilder};
 use uav_rl::telemetry::{Frame, Shape};
 
 use super::layout::ResolvedLayout;
-use super::rerun_blueprint::{self, EntityPaths};
+use super::rerun_blueprint::{self, PALETTE, episode_entity, part, step_entity};
 use super::{EpisodeStart, RunMeta, Sink};
 
 fn color(c: [u8; 4]) -> rerun::Color {
@@ -123,11 +123,6 @@ impl std::fmt::Debug for RerunSink {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("RerunSink").field("bodies", &self.markers.len()).finish()
     }
-}
-
-/// Entity-path part for a free-form name (Rerun splits paths on `/` and escapes the rest).
-pub(super) fn part(name: &str) -> String {
-    name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect()
 }
 
 impl RerunSink {
@@ -272,7 +267,7 @@ impl Sink for RerunSink {
             match self.series.get_mut(name.as_ref()) {
                 Some(c) => c.push(time_s, step, *v),
                 None => {
-                    let mut c = ScalarColumns::new(format!("metrics/{}", part(name)));
+                    let mut c = ScalarColumns::new(step_entity(name));
                     c.push(time_s, step, *v);
                     self.series.insert(name.to_string(), c);
                 }
@@ -314,7 +309,7 @@ impl Sink for RerunSink {
         rec.set_time_sequence("episode", episode as i64);
         for (name, v) in values {
             if v.is_finite() {
-                let path = format!("metrics/episodes/{}", part(name));
+                let path = episode_entity(name);
                 // An evaluation has a figure or two per name: points, which a line of one
                 // sample would not show.
                 if !self.training && self.figures.insert(name.clone()) {
@@ -327,9 +322,16 @@ impl Sink for RerunSink {
     }
 
     fn layout(&mut self, layout: &ResolvedLayout) -> Result<()> {
-        let step = |n: &str| format!("metrics/{}", part(n));
-        let episode = |n: &str| format!("metrics/episodes/{}", part(n));
-        rerun_blueprint::send(self.rec()?, layout, &EntityPaths { step: &step, episode: &episode }, self.training)
+        let rec = self.rec()?;
+        // Each plot's series in the palette's order, so that a state and its reference, or
+        // a command and the surface's position, are told apart at a glance.
+        for plot in &layout.plots {
+            for (s, c) in plot.series.iter().zip(PALETTE.iter().cycle()) {
+                let lines = rerun::SeriesLines::new().with_colors([rerun::Color::from_rgb(c[0], c[1], c[2])]);
+                rec.log_static(step_entity(s), &lines)?;
+            }
+        }
+        rerun_blueprint::send(rec, layout, self.training)
     }
 
     fn finish(&mut self) -> Result<()> {

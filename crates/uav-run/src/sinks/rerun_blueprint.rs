@@ -32,22 +32,37 @@ use rerun::external::re_sdk_types::datatypes;
 use super::layout::ResolvedLayout;
 use crate::error::{Result, RunError};
 
-/// Where the entities a view shows live: a per-step scalar's entity path from its name, an
-/// episode figure's from its name.
-pub struct EntityPaths<'a> {
-    /// `metrics/<name>`.
-    pub step: &'a dyn Fn(&str) -> String,
-    /// `metrics/episodes/<name>`.
-    pub episode: &'a dyn Fn(&str) -> String,
+/// Entity-path part for a free-form name (Rerun splits paths on `/` and escapes the rest).
+pub fn part(name: &str) -> String {
+    name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect()
 }
 
-impl std::fmt::Debug for EntityPaths<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("EntityPaths").field("step", &(self.step)("x")).field("episode", &(self.episode)("x")).finish()
-    }
+/// The entity of the per-step scalar `name`.
+pub fn step_entity(name: &str) -> String {
+    format!("metrics/{}", part(name))
 }
 
-/// One view of the blueprint, as the tests read it back.
+/// The entity of the per-episode figure `name`.
+pub fn episode_entity(name: &str) -> String {
+    format!("metrics/episodes/{}", part(name))
+}
+
+/// Colours of the series of one plot, in order (Tableau 10): a state and its reference, a
+/// command and the surface's position, never share one.
+pub const PALETTE: [[u8; 3]; 10] = [
+    [31, 119, 180],
+    [255, 127, 14],
+    [44, 160, 44],
+    [214, 39, 40],
+    [148, 103, 189],
+    [140, 86, 75],
+    [227, 119, 194],
+    [127, 127, 127],
+    [188, 189, 34],
+    [23, 190, 207],
+];
+
+/// One view of the blueprint.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ViewSpec {
     /// `3D` or `TimeSeries`.
@@ -61,10 +76,10 @@ pub struct ViewSpec {
 }
 
 /// The views of `layout`, scene first, then the task's plots, then the learning curves.
-pub fn views(layout: &ResolvedLayout, paths: &EntityPaths<'_>) -> (ViewSpec, Vec<ViewSpec>, Vec<ViewSpec>) {
+pub fn views(layout: &ResolvedLayout) -> (ViewSpec, Vec<ViewSpec>, Vec<ViewSpec>) {
     let scene =
         ViewSpec { class: "3D", name: "3-D scene".into(), origin: "/world".into(), entities: vec!["world".into()] };
-    let plots = |plots: &[uav_rl::layout::Plot], path: &dyn Fn(&str) -> String| {
+    let plots = |plots: &[uav_rl::layout::Plot], path: fn(&str) -> String| {
         plots
             .iter()
             .map(|p| ViewSpec {
@@ -75,7 +90,7 @@ pub fn views(layout: &ResolvedLayout, paths: &EntityPaths<'_>) -> (ViewSpec, Vec
             })
             .collect::<Vec<_>>()
     };
-    (scene, plots(&layout.plots, paths.step), plots(&layout.episode_plots, paths.episode))
+    (scene, plots(&layout.plots, step_entity), plots(&layout.episode_plots, episode_entity))
 }
 
 /// A blueprint id: the view's or container's place in the layout, as a version-4 UUID.
@@ -153,12 +168,12 @@ impl Builder {
 
 /// Sends the blueprint of `layout` to `rec`, as its active and default one. `training`:
 /// the learning curves get as much room as the task's plots (in an evaluation, a quarter).
-pub fn send(rec: &RecordingStream, layout: &ResolvedLayout, paths: &EntityPaths<'_>, training: bool) -> Result<()> {
+pub fn send(rec: &RecordingStream, layout: &ResolvedLayout, training: bool) -> Result<()> {
     let (bp, storage) = rerun::RecordingStreamBuilder::new("uav").blueprint().memory()?;
     // The viewer tells blueprint data apart by this timeline.
     bp.set_time_sequence("blueprint", 0);
     let mut b = Builder { rec: bp, next: 0 };
-    let (scene, plots, curves) = views(layout, paths);
+    let (scene, plots, curves) = views(layout);
     let eye = layout.camera.map(|c| {
         let f = |p: [f64; 3]| [p[0] as f32, p[1] as f32, p[2] as f32];
         EyeControls3D::new()

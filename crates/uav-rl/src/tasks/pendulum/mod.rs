@@ -151,7 +151,9 @@ impl Env for Pendulum {
                 .with_euler(0.0, -self.th, 0.0)
                 .with_velocity([-L * c * self.thdot, 0.0, -L * s * self.thdot]),
         );
-        frame.scalar("theta_rad", self.th);
+        // Wrapped to [-pi, pi): the state's angle counts whole turns, which a plot of a
+        // swing-up would show as a settle at 2 pi instead of at upright.
+        frame.scalar("theta_rad", angle_normalize(self.th));
         frame.scalar("theta_dot_rad_s", self.thdot);
     }
 
