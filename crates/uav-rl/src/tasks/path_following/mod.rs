@@ -40,6 +40,7 @@
 //! mean bound is what makes the rate measure tracking rather than survival: a policy that
 //! merely holds the path's direction already survives most episodes inside 50 m.
 
+pub mod baseline;
 pub mod config;
 pub mod paths;
 pub mod task;
@@ -56,6 +57,17 @@ use uav_dynamics::models::fixed_wing_lateral::{FixedWingLateral, FixedWingLatera
 
 pub use config::{PathFollowingConfig, Scenario};
 pub use paths::{Path, Tracking, TrainingPaths};
+
+/// The aircraft's state as a guidance law reads it, relative to the current segment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Guidance {
+    /// Signed cross-track error, m, positive left of the segment's direction.
+    pub cross_track_m: f64,
+    /// Heading minus the segment's direction, rad.
+    pub heading_rad: f64,
+    /// Course over the ground minus the segment's direction, rad.
+    pub course_rad: f64,
+}
 
 use crate::env::{Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
 use crate::error::{Result, RlError};
@@ -185,6 +197,19 @@ impl PathFollowing {
         } else {
             f64::from(action[0]).clamp(-1.0, 1.0) * max
         }
+    }
+
+    /// What a guidance law reads of the current state, relative to the current segment.
+    pub fn guidance(&self) -> Guidance {
+        let t = self.tracking();
+        let heading = wrap_pi(self.aircraft.0.state().x[FixedWingLateral::PSI] - t.heading_rad);
+        let course = wrap_pi(self.ground_course() - t.heading_rad);
+        Guidance { cross_track_m: t.cross_track_m, heading_rad: heading, course_rad: course }
+    }
+
+    /// The largest yaw command the loop takes, rad (an action of 1).
+    pub fn max_yaw_command_rad(&self) -> f64 {
+        self.yaw_loop.max_yaw_command_rad()
     }
 
     fn tracking(&self) -> Tracking {

@@ -5,9 +5,10 @@ use crate::algo::{AlgoConfig, DdpgConfig, DqnConfig};
 use crate::error::{Result, RlError};
 use crate::noise::NoiseConfig;
 use crate::replay::{DerbConfig, MemoryConfig};
-use crate::task::{Setup, Task};
+use crate::task::{Baseline, Setup, Task};
 use crate::trainer::TrainConfig;
 
+use super::baseline::VectorField;
 use super::{PathFollowing, PathFollowingConfig, Scenario};
 
 /// The path-following task.
@@ -26,6 +27,7 @@ impl Task for PathFollowingTask {
     const SECTION: Option<&'static str> = Some("path_following");
     const ALGOS: &'static [&'static str] = &["derb-ddpg", "ddpg", "dqn"];
     const SCENARIOS: &'static [&'static str] = &Scenario::NAMES;
+    const BASELINES: &'static [&'static str] = &["vector-field"];
     type Config = PathFollowingConfig;
     type Env = PathFollowing;
 
@@ -96,6 +98,13 @@ impl Task for PathFollowingTask {
 
     fn scenario(config: &PathFollowingConfig, name: &str) -> Result<PathFollowingConfig> {
         Ok(PathFollowingConfig { scenario: Scenario::by_name(name)?, ..config.clone() })
+    }
+
+    fn baseline(name: &str, _config: &PathFollowingConfig) -> Result<Box<dyn Baseline<PathFollowing>>> {
+        match name {
+            "vector-field" => Ok(Box::new(VectorField::default())),
+            other => Err(invalid("baseline", format!("{other:?}"), &Self::BASELINES.join(", "))),
+        }
     }
 
     fn build(config: &PathFollowingConfig, seed: u64) -> Result<PathFollowing> {
