@@ -159,7 +159,8 @@ fn training_and_evaluation_logs_open_in_the_official_readers() {
     assert_eq!(train["topics"]["/train/episodes"]["count"], 3);
     assert_eq!(train["topics"]["/scene"]["count"], 3);
     let evaluation = check_mcap(&python, &eval.join("log.mcap"), "uav");
-    assert_eq!(evaluation["topics"]["/scene"]["count"], 2);
+    // Two episodes of the policy, then the same two of the vector-field baseline.
+    assert_eq!(evaluation["topics"]["/scene"]["count"], 4);
     check_rrd(&python, &dir.join("log.rrd"));
     let printed = check_rrd(&python, &eval.join("log.rrd"));
     assert!(printed.contains("/metrics/episodes/return"), "no per-episode scalars in the evaluation's recording");

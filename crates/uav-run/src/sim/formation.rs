@@ -27,10 +27,6 @@ const LOG_EVERY: usize = 5;
 /// Default and largest durations (s).
 const DEFAULT_DURATION_S: f64 = 60.0;
 const MAX_DURATION_S: f64 = 3600.0;
-/// PD gains on the slot error: a critically damped pair with natural frequency 0.5 rad/s,
-/// slow enough that a 10 m error asks for about the 4 m/s² bound.
-const KP: f64 = 0.25;
-const KD: f64 = 1.0;
 /// The last fraction of the run over which the steady-state error is averaged.
 const STEADY_FRACTION: f64 = 0.25;
 
@@ -65,6 +61,7 @@ pub fn run(req: &SimRequest) -> Result<Trace, SimError> {
     let mut steady_n = 0usize;
     let mut final_err = [0.0; FOLLOWERS];
 
+    let pd = uav_rl::tasks::formation::baseline::PdLaw::default();
     for k in 0..=steps {
         let t = k as f64 * DT;
         let lp = leader.sample(t);
@@ -74,7 +71,7 @@ pub fn run(req: &SimRequest) -> Result<Trace, SimError> {
         for i in 0..FOLLOWERS {
             let x = &followers[i];
             let rel = RelativeState::new(&slots[i], x);
-            let a_inertial = slots[i].acceleration + rel.offset_m * KP + rel.offset_rate_mps * KD;
+            let a_inertial = slots[i].acceleration + rel.offset_m * pd.kp_per_s2 + rel.offset_rate_mps * pd.kd_per_s;
             let a_body = rotation_body_to_earth(0.0, x[5], x[4]).transpose() * a_inertial;
             actions[i] = model.clip(&a_body);
             errors[i] = rel.distance_m;

@@ -43,6 +43,7 @@
 //! random offsets, speeds and headings. Scenario 1 (Table 4.2, sine leader) and scenario 2
 //! (Table 4.3, growing circle) are the evaluation runs.
 
+pub mod baseline;
 pub mod config;
 mod leader;
 pub mod task;

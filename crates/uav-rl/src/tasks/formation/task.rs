@@ -5,9 +5,10 @@ use crate::algo::{AlgoConfig, DdpgConfig, Td3Config};
 use crate::error::Result;
 use crate::noise::NoiseConfig;
 use crate::replay::MemoryConfig;
-use crate::task::{Setup, Task};
+use crate::task::{Baseline, Setup, Task};
 use crate::trainer::TrainConfig;
 
+use super::baseline::PdLaw;
 use super::{FormationEnv, FormationScenario, FormationTaskConfig};
 
 /// The formation task.
@@ -21,6 +22,7 @@ impl Task for FormationTask {
     const SECTION: Option<&'static str> = Some("formation");
     const ALGOS: &'static [&'static str] = &["td3", "ddpg"];
     const SCENARIOS: &'static [&'static str] = &FormationScenario::NAMES;
+    const BASELINES: &'static [&'static str] = &["pd"];
     type Config = FormationTaskConfig;
     type Env = FormationEnv;
 
@@ -60,6 +62,17 @@ impl Task for FormationTask {
 
     fn scenario(config: &FormationTaskConfig, name: &str) -> Result<FormationTaskConfig> {
         Ok(FormationTaskConfig { scenario: FormationScenario::by_name(name)?, ..config.clone() })
+    }
+
+    fn baseline(name: &str, _config: &FormationTaskConfig) -> Result<Box<dyn Baseline<FormationEnv>>> {
+        match name {
+            "pd" => Ok(Box::new(PdLaw::default())),
+            other => Err(crate::RlError::InvalidConfig {
+                key: "baseline".into(),
+                value: format!("{other:?}"),
+                accepted: Self::BASELINES.join(", "),
+            }),
+        }
     }
 
     fn build(config: &FormationTaskConfig, seed: u64) -> Result<FormationEnv> {

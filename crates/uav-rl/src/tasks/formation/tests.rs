@@ -1,19 +1,8 @@
 use super::*;
-use uav_dynamics::frames::rotation_body_to_earth;
 
-/// The classic PD law of `uav sim formation`, through the observation's units.
+/// The PD baseline, through the observation's units.
 fn pd(env: &FormationEnv, action: &mut [f32]) {
-    let lp = env.leader_point();
-    for i in 0..FOLLOWERS {
-        let slot = env.slots().slot(i, &lp);
-        let x = FollowerState::from(env.followers[i]);
-        let rel = RelativeState::new(&slot, &x);
-        let a_i = slot.acceleration + rel.offset_m * 0.25 + rel.offset_rate_mps * 1.0;
-        let a_b = rotation_body_to_earth(0.0, x[5], x[4]).transpose() * a_i / 4.0;
-        for k in 0..3 {
-            action[3 * i + k] = a_b[k].clamp(-1.0, 1.0) as f32;
-        }
-    }
+    super::baseline::PdLaw::default().actions(env, action);
 }
 
 fn fly(env: &mut FormationEnv, seed: u64, controlled: bool) -> (f64, EpisodeInfo) {
