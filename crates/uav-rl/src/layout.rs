@@ -123,8 +123,8 @@ pub fn episode_plots(names: &[&str]) -> Vec<Plot> {
             plots.push(Plot::new(title, unit, series));
         }
     }
-    let rest: Vec<&str> = names.iter().copied().filter(|n| !matches!(*n, "return" | "length")).collect();
-    let rest: Vec<&str> = rest.into_iter().filter(|n| !is_rate(n) && !is_loss(n)).collect();
+    let rest: Vec<&str> =
+        names.iter().copied().filter(|n| !matches!(*n, "return" | "length") && !is_rate(n) && !is_loss(n)).collect();
     plots.extend(automatic(&rest).into_iter().map(|mut p| {
         p.title = "task figures".into();
         p

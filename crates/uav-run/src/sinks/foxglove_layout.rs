@@ -13,16 +13,17 @@
 //! The 3-D panel follows frame `world` (the parent of every `/tf` transform), shows `/scene`
 //! and every `/trajectory/<body>`, and its camera frames what the recording held (target,
 //! distance, and `phi`, the angle down from the vertical, in degrees). Each plot panel plots
-//! message paths `/metrics.<scalar>` (per step) or `/train/episodes.<figure>` (per episode)
-//! against the log time, which is the recording clock of [`super`].
+//! message paths `/metrics.<scalar>` (per step) against the log time, which is the
+//! recording clock of [`super`], or `/train/episodes.<figure>` (per episode) against the
+//! episode's `step` field.
 
 use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 use uav_rl::layout::Plot;
 
+use super::layout::PALETTE;
 use super::layout::ResolvedLayout;
-use super::rerun_blueprint::PALETTE;
 
 /// The layout file of the MCAP file `mcap`: `log.mcap` -> `log.foxglove-layout.json`.
 pub fn path_for(mcap: &Path) -> PathBuf {

@@ -3,12 +3,28 @@
 //! figures, and a camera that frames everything the 3-D scene held.
 //!
 //! The [`super::Recorder`] gathers it while it logs (the names of the scalars, the extent
-//! of the bodies and shapes) and hands it to every sink before the files close: the Rerun
+//! of the bodies and shapes) and hands it to every sink after the first logged step and
+//! again before the files close: the Rerun
 //! sink writes it as the recording's blueprint, the MCAP sink as a Foxglove layout file
 //! beside `log.mcap`.
 
 use uav_rl::layout::{Layout, Plot, episode_plots};
 use uav_rl::telemetry::{Frame, Geometry, Shape};
+
+/// Colours of the series of one plot, in order (Tableau 10): a state and its reference, a
+/// command and the surface's position, never share one.
+pub const PALETTE: [[u8; 3]; 10] = [
+    [31, 119, 180],
+    [255, 127, 14],
+    [44, 160, 44],
+    [214, 39, 40],
+    [148, 103, 189],
+    [140, 86, 75],
+    [227, 119, 194],
+    [127, 127, 127],
+    [188, 189, 34],
+    [23, 190, 207],
+];
 
 /// The axis-aligned box around everything a recording's 3-D scene held, m.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -122,19 +138,19 @@ impl LayoutTracker {
                     grow(&mut self.extent, std::array::from_fn(|k| center[k] - h[k]));
                     grow(&mut self.extent, std::array::from_fn(|k| center[k] + h[k]));
                 }
-                Shape::Sphere { center, radius: r } | Shape::Cylinder { center, radius: r, .. } => {
-                    let hz = match &item.shape {
-                        Shape::Cylinder { half_height, .. } => *half_height,
-                        _ => *r,
-                    };
-                    grow(&mut self.extent, [center[0] - r, center[1] - r, center[2] - hz]);
-                    grow(&mut self.extent, [center[0] + r, center[1] + r, center[2] + hz]);
-                }
+                Shape::Sphere { center, radius: r } => self.round(*center, *r, *r),
+                Shape::Cylinder { center, radius: r, half_height: hz } => self.round(*center, *r, *hz),
                 Shape::Path { points, .. } | Shape::Points { points, .. } => {
                     points.iter().for_each(|&p| grow(&mut self.extent, p));
                 }
             }
         }
+    }
+
+    /// A shape of horizontal radius `r` and half-height `hz` around `center`.
+    fn round(&mut self, center: [f64; 3], r: f64, hz: f64) {
+        grow(&mut self.extent, [center[0] - r, center[1] - r, center[2] - hz]);
+        grow(&mut self.extent, [center[0] + r, center[1] + r, center[2] + hz]);
     }
 
     /// One logged step. Cheap when the scalars are those of the step before, which is every

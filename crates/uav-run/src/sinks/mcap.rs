@@ -8,8 +8,9 @@
 //! | `/metrics` | `uav.Scalars` | every logged step: the task's scalars, `episode`, `step` |
 //! | `/train/episodes` | `uav.EpisodeMetrics` | every episode: return, length, success, task metrics |
 //!
-//! Beside the file, `<stem>.foxglove-layout.json` is written when the recording closes: a
-//! Foxglove layout of the same views as the Rerun blueprint ([`super::foxglove_layout`]).
+//! Beside the file, `<stem>.foxglove-layout.json` is written when the first step is logged
+//! and again when the recording closes: a Foxglove layout of the same views as the Rerun
+//! blueprint ([`super::foxglove_layout`]).
 //!
 //! A metadata record `uav.run` holds the task, algorithm, seed, version and resolved
 //! config. Message log times are the recording clock (see [`super`]) in nanoseconds.
@@ -125,7 +126,7 @@ impl McapSink {
             trajectories: BTreeMap::new(),
             last_time_ns: 0,
             path: path.to_path_buf(),
-            training: meta.kind == "train",
+            training: meta.training(),
         })
     }
 

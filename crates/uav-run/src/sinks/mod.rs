@@ -85,6 +85,14 @@ pub struct RunMeta {
     pub kind: String,
 }
 
+impl RunMeta {
+    /// A training's recording (learning curves first), rather than an evaluation's or a
+    /// flight's.
+    pub fn training(&self) -> bool {
+        self.kind == "train"
+    }
+}
+
 /// One logged episode's opening.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EpisodeStart<'a> {
@@ -110,8 +118,9 @@ pub trait Sink {
     /// Any episode (logged or not) ended with these figures (return, length, success,
     /// task metrics).
     fn episode_metrics(&mut self, episode: u64, step: u64, values: &[(String, f64)]) -> Result<()>;
-    /// How the recording is to be shown, once all of it has been logged (called just
-    /// before [`Sink::finish`]). Default: nothing to write.
+    /// How the recording is to be shown: called once its first step is logged, then again
+    /// for the whole recording just before [`Sink::finish`], each call replacing the last.
+    /// Default: nothing to write.
     fn layout(&mut self, layout: &ResolvedLayout) -> Result<()> {
         let _ = layout;
         Ok(())

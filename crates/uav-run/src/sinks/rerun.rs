@@ -29,8 +29,9 @@ use crate::error::{Context, Result, RunError};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use uav_rl::telemetry::{Frame, Shape};
 
+use super::layout::PALETTE;
 use super::layout::ResolvedLayout;
-use super::rerun_blueprint::{self, PALETTE, episode_entity, part, step_entity};
+use super::rerun_blueprint::{self, episode_entity, part, step_entity};
 use super::{EpisodeStart, RunMeta, Sink};
 
 fn color(c: [u8; 4]) -> rerun::Color {
@@ -143,7 +144,7 @@ impl RerunSink {
             poses: BTreeMap::new(),
             series: BTreeMap::new(),
             buffered: 0,
-            training: meta.kind == "train",
+            training: meta.training(),
             figures: BTreeSet::new(),
             episode: 0,
         })

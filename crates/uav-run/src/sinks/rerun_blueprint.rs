@@ -47,36 +47,21 @@ pub fn episode_entity(name: &str) -> String {
     format!("metrics/episodes/{}", part(name))
 }
 
-/// Colours of the series of one plot, in order (Tableau 10): a state and its reference, a
-/// command and the surface's position, never share one.
-pub const PALETTE: [[u8; 3]; 10] = [
-    [31, 119, 180],
-    [255, 127, 14],
-    [44, 160, 44],
-    [214, 39, 40],
-    [148, 103, 189],
-    [140, 86, 75],
-    [227, 119, 194],
-    [127, 127, 127],
-    [188, 189, 34],
-    [23, 190, 207],
-];
-
 /// One view of the blueprint.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ViewSpec {
+struct ViewSpec {
     /// `3D` or `TimeSeries`.
-    pub class: &'static str,
+    class: &'static str,
     /// Its title.
-    pub name: String,
+    name: String,
     /// Its origin.
-    pub origin: String,
+    origin: String,
     /// The entity paths it shows (`world` for the scene: everything under it).
-    pub entities: Vec<String>,
+    entities: Vec<String>,
 }
 
 /// The views of `layout`, scene first, then the task's plots, then the learning curves.
-pub fn views(layout: &ResolvedLayout) -> (ViewSpec, Vec<ViewSpec>, Vec<ViewSpec>) {
+fn views(layout: &ResolvedLayout) -> (ViewSpec, Vec<ViewSpec>, Vec<ViewSpec>) {
     let scene =
         ViewSpec { class: "3D", name: "3-D scene".into(), origin: "/world".into(), entities: vec!["world".into()] };
     let plots = |plots: &[uav_rl::layout::Plot], path: fn(&str) -> String| {
