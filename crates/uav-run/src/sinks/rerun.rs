@@ -17,8 +17,9 @@
 //! Timelines: `step` (global environment step, the default one: every entity, per-step or
 //! per-episode, has it), `sim_time` (the recording clock of [`super`], seconds; logged steps
 //! only) and `episode`. Each episode's trajectory has its own entity, so the
-//! 3-D view tells episodes apart and shows how the paths changed over training. When the
-//! recording closes, its blueprint is written from the task's layout
+//! 3-D view tells episodes apart and shows how the paths changed over training. Once the
+//! first step is logged, and again when the recording closes, its blueprint is written from
+//! the task's layout
 //! ([`super::rerun_blueprint`]): the scene framed on what it held, one plot per group of
 //! scalars that share a meaning and a unit, the learning curves apart.
 

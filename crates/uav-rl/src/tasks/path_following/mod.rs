@@ -58,6 +58,11 @@ use uav_dynamics::models::fixed_wing_lateral::{FixedWingLateral, FixedWingLatera
 pub use config::{PathFollowingConfig, Scenario};
 pub use paths::{Path, Tracking, TrainingPaths};
 
+use crate::env::{Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
+use crate::error::{Result, RlError};
+use crate::layout::{Layout, Plot};
+use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape, ned_to_enu};
+
 /// The aircraft's state as a guidance law reads it, relative to the current segment.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Guidance {
@@ -68,11 +73,6 @@ pub struct Guidance {
     /// Course over the ground minus the segment's direction, rad.
     pub course_rad: f64,
 }
-
-use crate::env::{Env, EpisodeInfo, ResetOptions, Space, StepOutcome};
-use crate::error::{Result, RlError};
-use crate::layout::{Layout, Plot};
-use crate::telemetry::{Body, BodyKind, Frame, Geometry, Shape, ned_to_enu};
 
 /// The lateral model serialised as its config and state, so that a checkpoint carries the
 /// aircraft and the matrices are rebuilt on load.
