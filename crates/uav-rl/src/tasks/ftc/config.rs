@@ -15,6 +15,15 @@ use crate::error::{Result, RlError};
 
 /// Settings of both fault-tolerant control tasks. Values the thesis gives are its own; the
 /// rest are documented choices.
+///
+/// The defaults are the tuned setting (preset `tuned`); [`FtcConfig::thesis`] is the
+/// thesis-literal one (preset `thesis`), which differs in four choices the thesis leaves
+/// open, each kept because it helped over three seeds (the README's ablation table):
+/// the agents act every 4th step of the model (`action_repeat`, 5 Hz instead of 20 Hz), the
+/// observation divides the tracking errors by 5° and 5 m instead of 20° and 20 m
+/// (`observation.angle_error_deg`, `observation.altitude_error_m`), the bank error weighs
+/// 0.1 instead of 1 beside the heading error's 1 (`reward.mu[3]`), and half of 1,000
+/// training episodes are healthy instead of half of 200 (`faults.healthy_episodes`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FtcConfig {
@@ -32,6 +41,13 @@ pub struct FtcConfig {
     /// gives, which is what the penalty of eq. 5.25 ("generated actions beyond this limit")
     /// needs in order to mean anything; with a range equal to the limit it could never act.
     pub command_range: f64,
+    /// Steps of the model an agent's action is held for: the agent acts at
+    /// `1 / (action_repeat · dt)`. Default 4 (every 0.2 s; the thesis-literal setting is 1,
+    /// every 0.05 s step). The reward of an agent's step is the mean over the steps it spans,
+    /// so its scale does not depend on the repeat. The thesis gives the model's step, not the
+    /// agents' rate; at 20 Hz the discount 0.98 looks 2.5 s ahead, less than the aircraft
+    /// takes to correct a heading error by banking (about 0.9°/s at 20° of bank).
+    pub action_repeat: u32,
     /// Proportional gain of the throttle's speed loop (throttle per m/s). Default 0.3, the
     /// PID baseline's (`FtcPidConfig::speed`): the throttle is held by that speed loop for
     /// every controller (see `uav_dynamics::control::ftc_pid` for why it cannot be fixed).
@@ -71,6 +87,7 @@ impl Default for FtcConfig {
             episode_steps: 1_000,
             robust_terms: true,
             command_range: 1.25,
+            action_repeat: 4,
             speed_kp: pid.speed.kp,
             speed_ki: pid.speed.ki,
             reference: ReferenceConfig::default(),
@@ -87,6 +104,18 @@ impl Default for FtcConfig {
 }
 
 impl FtcConfig {
+    /// The thesis-literal setting (preset `thesis`): the defaults with the agents acting at
+    /// every step, the observation's error scales at 20° and 20 m, every error weight 1 and
+    /// 100 healthy episodes (of the preset's 200).
+    pub fn thesis() -> Self {
+        let mut c = Self { action_repeat: 1, ..Self::default() };
+        c.observation.angle_error_deg = 20.0;
+        c.observation.altitude_error_m = 20.0;
+        c.reward.mu[3] = 1.0;
+        c.faults.healthy_episodes = 100;
+        c
+    }
+
     /// Checks every value, naming the key at fault (as `ftc.KEY`).
     pub fn validate(&self) -> Result<()> {
         let bad = |key: &str, v: String, accepted: &str| {
@@ -102,6 +131,9 @@ impl FtcConfig {
         }
         if !(self.command_range >= 1.0 && self.command_range <= 10.0) {
             return bad("command_range", self.command_range.to_string(), "a number in [1, 10]");
+        }
+        if !(1..=100).contains(&self.action_repeat) {
+            return bad("action_repeat", self.action_repeat.to_string(), "an integer in [1, 100]");
         }
         for (k, v) in [("speed_kp", self.speed_kp), ("speed_ki", self.speed_ki)] {
             if !(v.is_finite() && v >= 0.0) {

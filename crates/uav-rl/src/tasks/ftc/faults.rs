@@ -92,8 +92,8 @@ pub struct FaultConfig {
     pub mode: FaultMode,
     /// When every fault starts (s). Default 10, the thesis's.
     pub time_s: f64,
-    /// Healthy episodes before faults are drawn (mode training). Default 100, half of the
-    /// preset's 200 episodes.
+    /// Healthy episodes before faults are drawn (mode training). Default 500, half of the
+    /// tuned preset's 1,000 episodes (100 of 200 in the thesis-literal preset).
     pub healthy_episodes: u64,
     /// Remaining elevator effectiveness under loss of effectiveness. Default 0.2 (−80 %).
     pub elevator_effectiveness: f64,
@@ -112,7 +112,7 @@ impl Default for FaultConfig {
         Self {
             mode: FaultMode::Training,
             time_s: 10.0,
-            healthy_episodes: 100,
+            healthy_episodes: 500,
             elevator_effectiveness: 0.2,
             aileron_effectiveness: 0.25,
             rudder_effectiveness: 0.3,

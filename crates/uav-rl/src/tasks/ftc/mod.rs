@@ -303,7 +303,7 @@ impl FtcEnv {
         self.update_info();
         self.write_obs(obs);
         StepOutcome {
-            reward: self.terms.total(),
+            reward: self.terms.total() * self.config.reward.scale,
             terminated: false,
             truncated: self.steps >= self.config.episode_steps,
         }
@@ -452,9 +452,20 @@ impl Env for FtcEnv {
         Ok(())
     }
 
+    /// The command is held for `action_repeat` steps of the model; the reward is their
+    /// mean, so its scale does not depend on the repeat.
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> StepOutcome {
         let command = self.command_of(action);
-        self.step_command(command, obs)
+        let mut sum = 0.0;
+        let mut n = 0.0;
+        loop {
+            let out = self.step_command(command, obs);
+            sum += out.reward;
+            n += 1.0;
+            if out.terminated || out.truncated || n >= f64::from(self.config.action_repeat) {
+                return StepOutcome { reward: sum / n, ..out };
+            }
+        }
     }
 
     fn state(&self) -> Vec<f64> {

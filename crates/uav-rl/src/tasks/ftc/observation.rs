@@ -32,7 +32,8 @@ use crate::error::{Result, RlError};
 pub struct ObservationConfig {
     /// Altitude and altitude reference (m). Default 50.
     pub altitude_m: f64,
-    /// Altitude error (m). Default 20.
+    /// Altitude error (m). Default 5 (20 in the thesis-literal setting): a scale of the
+    /// errors a tracking controller must resolve, so that one metre moves the input by 0.2.
     pub altitude_error_m: f64,
     /// Climb rate (m/s). Default 20.
     pub climb_rate_m_s: f64,
@@ -42,7 +43,9 @@ pub struct ObservationConfig {
     pub pitch_rate_deg_s: f64,
     /// Heading, bank and their references (deg). Default 45.
     pub angle_deg: f64,
-    /// Heading and bank errors (deg). Default 20.
+    /// Heading and bank errors (deg). Default 5 (20 in the thesis-literal setting): with 20°
+    /// a 1° error moved the input by 0.05 and the learnt heading hold kept a steady error
+    /// of 1-2°.
     pub angle_error_deg: f64,
     /// Roll rate (deg/s). Default 30.
     pub roll_rate_deg_s: f64,
@@ -56,12 +59,12 @@ impl Default for ObservationConfig {
     fn default() -> Self {
         Self {
             altitude_m: 50.0,
-            altitude_error_m: 20.0,
+            altitude_error_m: 5.0,
             climb_rate_m_s: 20.0,
             pitch_deg: 20.0,
             pitch_rate_deg_s: 20.0,
             angle_deg: 45.0,
-            angle_error_deg: 20.0,
+            angle_error_deg: 5.0,
             roll_rate_deg_s: 30.0,
             yaw_rate_deg_s: 10.0,
             sideslip_deg: 10.0,
@@ -213,7 +216,8 @@ mod tests {
         assert_eq!(norm(-1e300, 1.0), -1.0);
         assert_eq!(norm(f64::INFINITY, 1.0), 1.0);
         assert_eq!(norm(f64::NAN, 1.0), 0.0);
-        let c = ObservationConfig::default();
+        // The thesis-literal error scales, 20 m and 20°, keep the numbers round.
+        let c = ObservationConfig { altitude_error_m: 20.0, angle_error_deg: 20.0, ..ObservationConfig::default() };
         let o = LonObservation { h_ref: 10.0, h: 5.0, q: 0.0, e_h: 5.0, eta_e: 16.0, theta: 0.0, climb: 40.0 };
         let mut out = [9.0f32; 7];
         o.write(&c, true, 16.0, &mut out);

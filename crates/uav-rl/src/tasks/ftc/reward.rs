@@ -28,9 +28,13 @@
 //! - Without the robust terms (the ablation) the `η` terms are left out of the reward as
 //!   well as the observation.
 //!
-//! The thesis gives no weights. Defaults: every error weight 1, every `η` weight 0.1 (so
-//! that `η`, at most about 16, shifts a step's reward by at most 1.6, less than the error
-//! term's range), every rate weight 0.5.
+//! The thesis gives no weights. Defaults: every error weight 1 but the bank's, every `η`
+//! weight 0.1 (so that `η`, at most about 16, shifts a step's reward by at most 1.6, less
+//! than the error term's range), every rate weight 0.5. The bank error weighs 0.1 (`μ4`; 1
+//! in the thesis-literal setting): the references give a heading and a bank that disagree
+//! whenever the heading steps while the bank reference is level, and the aircraft can only
+//! correct its heading by banking; with equal weights the learnt controller held the bank
+//! and kept the heading error.
 
 use serde::{Deserialize, Serialize};
 
@@ -41,7 +45,7 @@ use crate::error::{Result, RlError};
 #[serde(deny_unknown_fields, default)]
 pub struct RewardConfig {
     /// `μ1..μ9` of eqs. 5.27–5.28, in the printed order. Default
-    /// `[1, 0.1, 0.5, 1, 1, 0.1, 0.1, 0.5, 0.5]`.
+    /// `[1, 0.1, 0.5, 0.1, 1, 0.1, 0.1, 0.5, 0.5]` (thesis-literal setting: `μ4 = 1`).
     pub mu: [f64; 9],
     /// Altitude error scale of `|E_h|` (m). Default 5.
     pub altitude_error_scale_m: f64,
@@ -63,12 +67,15 @@ pub struct RewardConfig {
     pub bonus_altitude_m: f64,
     /// Angle band of the bonus (deg), for both `E_ψ` and `E_φ`. Default 1.
     pub bonus_angle_deg: f64,
+    /// The factor the learner sees the reward (5.24) multiplied by. Default 1 (the printed
+    /// reward); the terms logged per step stay unscaled.
+    pub scale: f64,
 }
 
 impl Default for RewardConfig {
     fn default() -> Self {
         Self {
-            mu: [1.0, 0.1, 0.5, 1.0, 1.0, 0.1, 0.1, 0.5, 0.5],
+            mu: [1.0, 0.1, 0.5, 0.1, 1.0, 0.1, 0.1, 0.5, 0.5],
             altitude_error_scale_m: 5.0,
             angle_error_scale_deg: 5.0,
             error_clip: 4.0,
@@ -79,6 +86,7 @@ impl Default for RewardConfig {
             bonus: 10.0,
             bonus_altitude_m: 1.0,
             bonus_angle_deg: 1.0,
+            scale: 1.0,
         }
     }
 }
@@ -136,6 +144,7 @@ impl RewardConfig {
             ("yaw_rate_floor_deg_s", self.yaw_rate_floor_deg_s),
             ("bonus_altitude_m", self.bonus_altitude_m),
             ("bonus_angle_deg", self.bonus_angle_deg),
+            ("scale", self.scale),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return bad(k, v, "a finite number > 0");

@@ -24,14 +24,20 @@ pub struct FtcLatTask;
 /// Section 5.3.1's settings: SAC (Algorithm 6) with lr 1e-3, gamma 0.98, tau 3e-3 (the
 /// printed eq. 5.13 keeps `ρ` of the old target, which with `ρ ≪ 1` would copy the critic
 /// every step; the text's "smooth parameter ρ = 3e-3" is the usual Polyak rate), three
-/// hidden layers of 32, 1,000-step episodes. Not given by the thesis: 200 episodes per
-/// agent, the first 100 healthy (the two trainings of 5.3.1); batch 64, 1,000 random steps,
-/// a buffer of 200,000 transitions (every step of the run), an evaluation of 2 episodes
-/// every 50,000 steps.
-fn preset(algo: &str) -> Setup<FtcConfig> {
+/// hidden layers of 32, 1,000-step episodes. Not given by the thesis: batch 64, 1,000 random
+/// steps, a buffer of 200,000 transitions, an evaluation of 2 episodes every 50,000 steps.
+///
+/// Preset `tuned` (the default): 1,000 episodes per agent, the first 500 healthy (the two
+/// trainings of 5.3.1), the task's defaults ([`FtcConfig`]: agents at 5 Hz, error scales
+/// of 5° and 5 m, bank weight 0.1) and a target entropy of `-2 |A|` (`-2` lon, `-4` lat;
+/// with SAC's `-|A|` the policies kept enough noise to miss the bank reference by several
+/// degrees). Preset `thesis`: 200 episodes, the first 100 healthy, [`FtcConfig::thesis`],
+/// target entropy `-|A|`.
+fn preset(axis: Axis, algo: &str, name: &str) -> Setup<FtcConfig> {
+    let thesis = name == "thesis";
     let train = TrainConfig {
         total_steps: 100_000_000,
-        max_episodes: 200,
+        max_episodes: if thesis { 200 } else { 1_000 },
         learning_starts: 1_000,
         batch_size: 64,
         buffer_size: 200_000,
@@ -40,11 +46,16 @@ fn preset(algo: &str) -> Setup<FtcConfig> {
         checkpoint_every: 50_000,
         ..TrainConfig::default()
     };
+    let dims = match axis {
+        Axis::Lon => 1.0,
+        Axis::Lat => 2.0,
+    };
+    let sac = SacConfig { target_entropy: (!thesis).then_some(-2.0 * dims), ..SacConfig::default() };
     Setup {
         algo: algo.into(),
-        learner: AlgoConfig::Sac(SacConfig::default()),
+        learner: AlgoConfig::Sac(sac),
         train,
-        task: FtcConfig::default(),
+        task: if thesis { FtcConfig::thesis() } else { FtcConfig::default() },
         tilt: None,
     }
 }
@@ -110,6 +121,7 @@ macro_rules! ftc_task {
             const MAX_EPISODE_STEPS: Option<u32> = Some(1000);
             const SECTION: Option<&'static str> = Some("ftc");
             const ALGOS: &'static [&'static str] = &["sac"];
+            const PRESETS: &'static [&'static str] = &["tuned", "thesis"];
             /// Fault scenarios from 10 s on the evaluation references; any spec
             /// [`with_fault`] accepts works too.
             const SCENARIOS: &'static [&'static str] = &["none", "loe", "rudder-stuck"];
@@ -121,8 +133,8 @@ macro_rules! ftc_task {
             type Config = FtcConfig;
             type Env = FtcEnv;
 
-            fn preset(algo: &str, _preset: &str) -> Setup<FtcConfig> {
-                preset(algo)
+            fn preset(algo: &str, preset_name: &str) -> Setup<FtcConfig> {
+                preset($axis, algo, preset_name)
             }
 
             fn validate(config: &FtcConfig) -> Result<()> {

@@ -155,7 +155,8 @@ fn observations_stay_in_their_space_under_every_fault_and_random_actions() {
                         break;
                     }
                 }
-                assert_eq!(n, 1000);
+                // 1,000 steps of the model, an action every `action_repeat` of them.
+                assert_eq!(n, 1000 / e.config().action_repeat);
                 assert_eq!(e.episode_info().metrics.len(), e.episode_metric_names().len());
             }
         }
@@ -246,4 +247,82 @@ fn same_seed_same_bits_and_checkpoints_replay_the_plant() {
         }
         assert_eq!(a.state(), b.state());
     }
+}
+
+#[test]
+fn a_repeated_action_is_the_same_flight_as_the_action_given_at_every_step() {
+    for axis in [Axis::Lon, Axis::Lat] {
+        let mut held = FtcConfig { action_repeat: 4, ..FtcConfig::default() };
+        held.reference.profile = ProfileKind::Evaluation;
+        held.faults.mode = FaultMode::Loe;
+        let every = FtcConfig { action_repeat: 1, ..held.clone() };
+        let (mut a, mut b) = (FtcEnv::new(axis, held, 3).unwrap(), FtcEnv::new(axis, every, 3).unwrap());
+        let (mut oa, mut ob) = (obs_for(&a), obs_for(&b));
+        a.reset(Some(3), &ResetOptions::default(), &mut oa).unwrap();
+        b.reset(Some(3), &ResetOptions::default(), &mut ob).unwrap();
+        let mut agent_steps = 0;
+        loop {
+            let action = [0.3 * (agent_steps as f32 * 0.1).sin(), -0.2];
+            let out = a.step(&action, &mut oa);
+            let mut sum = 0.0;
+            let mut last = None;
+            for _ in 0..4 {
+                let o = b.step(&action, &mut ob);
+                sum += o.reward;
+                last = Some(o);
+                if o.done() {
+                    break;
+                }
+            }
+            agent_steps += 1;
+            assert_eq!(a.model_state(), b.model_state(), "{axis:?}");
+            assert_eq!(oa, ob);
+            assert!((out.reward - sum / 4.0).abs() < 1e-9, "{} vs {}", out.reward, sum / 4.0);
+            assert_eq!(out.truncated, last.unwrap().truncated);
+            if out.done() {
+                break;
+            }
+        }
+        // 1,000 model steps of 0.05 s in 250 agent steps; the episode figures are the same.
+        assert_eq!(agent_steps, 250);
+        assert_eq!(a.episode_info().metrics, b.episode_info().metrics);
+    }
+}
+
+#[test]
+fn the_reward_scale_multiplies_what_the_learner_sees_and_nothing_else() {
+    let mut c = FtcConfig::default();
+    c.reference.profile = ProfileKind::Evaluation;
+    let mut scaled = c.clone();
+    scaled.reward.scale = 0.1;
+    let (mut a, mut b) = (FtcEnv::new(Axis::Lat, c, 0).unwrap(), FtcEnv::new(Axis::Lat, scaled, 0).unwrap());
+    let (mut oa, mut ob) = (obs_for(&a), obs_for(&b));
+    a.reset(Some(0), &ResetOptions::default(), &mut oa).unwrap();
+    b.reset(Some(0), &ResetOptions::default(), &mut ob).unwrap();
+    for _ in 0..50 {
+        let (ra, rb) = (a.step(&[0.1, 0.0], &mut oa).reward, b.step(&[0.1, 0.0], &mut ob).reward);
+        assert!((rb - 0.1 * ra).abs() < 1e-9 * ra.abs().max(1.0), "{ra} {rb}");
+        assert_eq!(a.info(), b.info());
+    }
+    let mut bad = FtcConfig::default();
+    bad.reward.scale = 0.0;
+    assert!(bad.validate().unwrap_err().to_string().contains("ftc.reward.scale"));
+    bad = FtcConfig { action_repeat: 0, ..FtcConfig::default() };
+    assert!(bad.validate().unwrap_err().to_string().contains("ftc.action_repeat"));
+}
+
+#[test]
+fn the_thesis_setting_differs_from_the_tuned_one_in_the_documented_choices_only() {
+    let (t, d) = (FtcConfig::thesis(), FtcConfig::default());
+    assert_eq!((t.action_repeat, d.action_repeat), (1, 4));
+    assert_eq!((t.observation.angle_error_deg, d.observation.angle_error_deg), (20.0, 5.0));
+    assert_eq!((t.observation.altitude_error_m, d.observation.altitude_error_m), (20.0, 5.0));
+    assert_eq!((t.reward.mu[3], d.reward.mu[3]), (1.0, 0.1));
+    assert_eq!((t.faults.healthy_episodes, d.faults.healthy_episodes), (100, 500));
+    let mut same = t.clone();
+    same.action_repeat = d.action_repeat;
+    same.observation = d.observation;
+    same.reward.mu = d.reward.mu;
+    same.faults.healthy_episodes = d.faults.healthy_episodes;
+    assert_eq!(same, d);
 }
