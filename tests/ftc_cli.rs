@@ -135,12 +135,29 @@ fn reproduce_writes_the_figures_and_quotes_the_thesis() {
     }
     let text = ok(&args);
     assert!(text.contains("thesis: Fig. 5.4") && text.contains("after it (RMSE late) better"), "{text}");
-    for f in ["fig-5.3.png", "fig-5.4.png", "fig-5.5.png", "fig-5.6.png", "fig-5.3-summary.csv", "summary.json"] {
+    // The peer is opt-in; the report says how to add it.
+    assert!(text.contains("sb3-sac: not run (pass --peer sb3"), "{text}");
+    assert!(text.contains("== rudder:stuck=2.03 =="), "{text}");
+    for f in [
+        "fig-5.3.png",
+        "fig-5.4.png",
+        "fig-5.5.png",
+        "fig-5.5-trim.png",
+        "fig-5.6.png",
+        "fig-5.3-summary.csv",
+        "summary.json",
+    ] {
         assert!(out_dir.join(f).is_file(), "{f}");
     }
     let csv = std::fs::read_to_string(out_dir.join("fig-5.3-summary.csv")).unwrap();
-    // 3 scenarios x (2 variants + PID) x 3 channels.
-    assert_eq!(csv.lines().count(), 1 + 27, "{csv}");
+    // 4 scenarios x (3 variants + PID) x 3 channels.
+    assert_eq!(csv.lines().count(), 1 + 48, "{csv}");
+    // The thesis-literal variant trained from its own preset.
+    let thesis = std::fs::read_to_string(out_dir.join("runs/sac-thesis__0/lat/config.toml")).unwrap();
+    assert!(thesis.contains("preset = \"thesis\"") && thesis.contains("action_repeat = 1"), "{thesis}");
+    let tuned = std::fs::read_to_string(out_dir.join("runs/sac__0/lat/config.toml")).unwrap();
+    assert!(tuned.contains("preset = \"tuned\"") && tuned.contains("action_repeat = 4"), "{tuned}");
+    fails_with(&["reproduce", "fig-5.3", "--peer", "cleanrl", "--out", s(&scratch("bad_peer"))], &["--peer", "sb3"]);
     // A second run reuses every complete run.
     let again = ok(&args);
     assert!(again.contains("every run was reused"), "{again}");

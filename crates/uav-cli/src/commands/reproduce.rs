@@ -16,8 +16,8 @@ pub struct ReproduceArgs {
     /// Figs. 5.3-5.6).
     what: String,
     /// Training episodes per phase (table-3.3, default 30,000), per run (fig-4.4, default
-    /// 2,000), per curriculum case (table-4.1, default 2,000) or per agent (fig-5.3,
-    /// default 200), the thesis's.
+    /// 2,000), per curriculum case (table-4.1, default 2,000), the thesis's, or per agent
+    /// (fig-5.3: default each variant's preset, 1,000 tuned and 200 thesis-literal).
     #[arg(long)]
     episodes: Option<u64>,
     /// table-3.3 and fig-4.28: the seed of the training runs (default 1).
@@ -38,6 +38,11 @@ pub struct ReproduceArgs {
     /// train.batch_size=64 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
+    /// fig-5.3: also train and fly a peer implementation on the same settings, budget,
+    /// seeds and scenarios as the thesis-literal SAC: sb3 (Stable-Baselines3's SAC through
+    /// the Python wheel; `$UAV_PYTHON` or python3 with the wheel and stable-baselines3).
+    #[arg(long, value_name = "PEER")]
+    peer: Option<String>,
     /// Where the runs, CSVs and PNGs go (default runs/<what>).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -73,6 +78,7 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
         variants: args.variants,
         trials,
         sets: args.sets,
+        peer: args.peer,
         out: args.out.unwrap_or_else(|| PathBuf::from("runs").join(&args.what)),
         jobs: super::jobs(args.jobs)?,
         control: super::control(false),

@@ -1,14 +1,19 @@
-//! `uav reproduce fig-5.3`: chapter 5's fault-tolerant controllers. SAC with and without the
-//! robust terms (eqs. 5.19-5.23) trained over several seeds (each a `uav train ftc` group:
-//! `lon/` and `lat/`), then flown with the tuned PID on the evaluation references under no
-//! fault, loss of effectiveness and a stuck rudder (Figs. 5.3-5.6), the tracking figures of
-//! every channel beside each other.
+//! `uav reproduce fig-5.3`: chapter 5's fault-tolerant controllers. SAC in the tuned setting
+//! with and without the robust terms (eqs. 5.19-5.23) and SAC in the thesis-literal setting,
+//! trained over several seeds (each a `uav train ftc` group: `lon/` and `lat/`), then flown
+//! with the tuned PID on the evaluation references under no fault, loss of effectiveness, a
+//! stuck rudder at the thesis's 5° and at the largest angle the model can trim (Figs.
+//! 5.3-5.6), the tracking figures of every channel beside each other; with `--peer sb3`,
+//! Stable-Baselines3's SAC in the thesis-literal setting beside them
+//! ([`super::fig_5_3_peer`]).
 
 use std::path::PathBuf;
 
 use serde::Serialize;
+use uav_dynamics::models::stuck_rudder_trim::max_stuck_rudder_deg;
 use uav_rl::tasks::ftc::{ChannelFigures, FtcConfig};
 
+use super::fig_5_3_peer::{self, PeerOutcome};
 use super::{Figure, Options};
 use crate::config::{self, Overrides};
 use crate::error::{Result, RunError};
@@ -18,15 +23,23 @@ use crate::grid::{self, Job};
 /// `uav reproduce fig-5.3`.
 pub const FIGURE: Figure = Figure {
     name: "fig-5.3",
-    summary: "fault-tolerant control: SAC, SAC without robust terms and PID under no fault, LOE, rudder stuck (Figs. 5.3-5.6)",
-    options: &["seeds", "episodes", "set"],
+    summary: "fault-tolerant control: SAC (tuned, without robust terms, thesis-literal), optionally SB3's SAC, and PID under no fault, LOE, rudder stuck (Figs. 5.3-5.6)",
+    options: &["seeds", "episodes", "set", "peer"],
     run: |o| Ok(Box::new(reproduce(o)?)),
 };
 
-/// The compared SAC variants: name and whether the robust terms are on.
-pub const VARIANTS: [(&str, bool); 2] = [("sac", true), ("sac-no-robust", false)];
-/// The fault scenarios of Figs. 5.3–5.5.
-pub const SCENARIOS: [&str; 3] = ["none", "loe", "rudder-stuck"];
+/// The compared SAC variants: name, whether the robust terms are on, preset.
+pub const VARIANTS: [(&str, bool, &str); 3] =
+    [("sac", true, "tuned"), ("sac-no-robust", false, "tuned"), ("sac-thesis", true, "thesis")];
+/// Every controller of the report, in its order.
+pub const CONTROLLERS: [&str; 5] = ["sac", "sac-no-robust", "sac-thesis", fig_5_3_peer::CONTROLLER, "pid"];
+
+/// The fault scenarios: Figs. 5.3-5.5's, then the rudder stuck at the largest angle at
+/// which the model has a trim within the aileron's limit (rounded down to 0.01°).
+pub fn scenarios(config: &FtcConfig) -> Vec<String> {
+    let max = (max_stuck_rudder_deg(config.lat.aileron_limit_deg) * 100.0).floor() / 100.0;
+    vec!["none".into(), "loe".into(), "rudder-stuck".into(), format!("rudder:stuck={max:.2}")]
+}
 
 /// One axis flown over an episode: time, references, measurements and applied surfaces per
 /// step, and its figures.
@@ -95,7 +108,7 @@ pub struct ChannelRow {
     pub channel: String,
     /// `deg` or `m`.
     pub unit: String,
-    /// `sac`, `sac-no-robust` or `pid`.
+    /// One of [`CONTROLLERS`].
     pub controller: String,
     /// RMSE over the episode.
     pub rmse: f64,
@@ -196,6 +209,10 @@ pub struct Report {
     pub rows: Vec<ScenarioRow>,
     /// Files written.
     pub files: Vec<PathBuf>,
+    /// Why the peer has no rows, when it has none.
+    pub peer_note: Option<String>,
+    /// The peer's training wall time per seed and axis (s).
+    pub peer_wall_s: Vec<(u64, String, f64)>,
 }
 
 impl super::Report for Report {
@@ -245,8 +262,11 @@ pub fn reproduce(o: &Options) -> Result<Report> {
     if o.episodes == Some(0) {
         return Err(RunError::usage("invalid value '0' for '--episodes' (accepted: an integer >= 1)"));
     }
+    if let Some(p) = o.peer.as_deref().filter(|p| *p != "sb3") {
+        return Err(RunError::usage(format!("invalid value '{p}' for '--peer' (accepted: sb3)")));
+    }
     let mut jobs = Vec::new();
-    for &(variant, robust) in &VARIANTS {
+    for &(variant, robust, preset) in &VARIANTS {
         for &seed in &seeds {
             let mut sets = o.sets.clone();
             sets.push(format!("ftc.robust_terms={robust}"));
@@ -259,6 +279,7 @@ pub fn reproduce(o: &Options) -> Result<Report> {
                 name: "ftc".into(),
                 overrides: Overrides {
                     algo: Some("sac".into()),
+                    preset: Some(preset.into()),
                     seed: Some(seed),
                     episodes: o.episodes,
                     sets,
@@ -283,14 +304,15 @@ pub fn reproduce(o: &Options) -> Result<Report> {
             });
         }
     }
+    let first = o.out.join("runs").join(format!("sac__{}", seeds[0]));
+    let all_scenarios = scenarios(&eval_config(&first, "none")?);
     let mut rows = Vec::new();
     let mut flights = Vec::new();
-    for scenario in SCENARIOS {
-        let first = o.out.join("runs").join(format!("sac__{}", seeds[0]));
+    for scenario in &all_scenarios {
         let cfg = eval_config(&first, scenario)?;
         let mut shown = Vec::new();
         let mut pid = None;
-        for (variant, _) in VARIANTS {
+        for (variant, _, _) in VARIANTS {
             for (k, &seed) in seeds.iter().enumerate() {
                 let dir = o.out.join("runs").join(format!("{variant}__{seed}"));
                 let with_pid = pid.is_none();
@@ -300,7 +322,7 @@ pub fn reproduce(o: &Options) -> Result<Report> {
                 }
                 let f = f.remove(0);
                 rows.extend(f.rows(&cfg).into_iter().map(|row| ScenarioRow {
-                    scenario: scenario.into(),
+                    scenario: scenario.clone(),
                     seed: Some(seed),
                     row,
                 }));
@@ -310,10 +332,38 @@ pub fn reproduce(o: &Options) -> Result<Report> {
             }
         }
         let pid = pid.ok_or_else(|| RunError::failed("internal: no PID flight"))?;
-        rows.extend(pid.rows(&cfg).into_iter().map(|row| ScenarioRow { scenario: scenario.into(), seed: None, row }));
+        rows.extend(pid.rows(&cfg).into_iter().map(|row| ScenarioRow { scenario: scenario.clone(), seed: None, row }));
         shown.push(pid);
-        flights.push((scenario, shown));
+        flights.push((scenario.clone(), shown));
     }
+    let (peer_note, peer_wall_s) = match o.peer.as_deref() {
+        None => (Some("not run (pass --peer sb3: about half an hour per agent on 2 cores)".to_string()), Vec::new()),
+        Some(_) => {
+            let thesis = o.out.join("runs").join(format!("sac-thesis__{}", seeds[0]));
+            let c = config::load_resolved(&thesis.join("lon").join("config.toml"))?;
+            let setup = c.setup::<uav_rl::tasks::FtcLonTask>()?;
+            let episodes = setup.train.max_episodes;
+            let cfg = serde_json::to_value(&setup.task)?;
+            let base = eval_config(&first, "none")?;
+            let bands = [
+                ("psi", base.recovery_band_angle_deg),
+                ("phi", base.recovery_band_bank_deg),
+                ("h", base.recovery_band_altitude_m),
+            ];
+            let steps = u64::from(setup.task.episode_steps.div_ceil(setup.task.action_repeat));
+            match fig_5_3_peer::sb3_rows(&o.out, &seeds, episodes, steps, &cfg, &all_scenarios, &bands)? {
+                PeerOutcome::NotRun(why) => (Some(why), Vec::new()),
+                PeerOutcome::Rows { rows: peer, wall_s } => {
+                    rows.extend(peer.into_iter().map(|(scenario, seed, row)| ScenarioRow {
+                        scenario,
+                        seed: Some(seed),
+                        row,
+                    }));
+                    (None, wall_s)
+                }
+            }
+        }
+    };
     let files = super::fig_5_3_plots::write_files(&o.out, &rows, &flights, &runs)?;
-    Ok(Report { runs, rows, files })
+    Ok(Report { runs, rows, files, peer_note, peer_wall_s })
 }

@@ -4,45 +4,16 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::fig_5_3::{ChannelRow, Flight, Report, SCENARIOS, ScenarioRow, TrainedRun};
+use super::fig_5_3::{CONTROLLERS, ChannelRow, Flight, Report, ScenarioRow, TrainedRun};
 use crate::error::Result;
 use crate::plot::{self, Panel, Series};
 
-/// The rows as a table.
-pub fn format_rows(rows: &[ChannelRow]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{:>7} {:>14} {:>9} {:>10} {:>14} {:>10} {:>18}",
-        "channel", "controller", "RMSE", "max error", "max 10 s after", "RMSE late", "recovery (band)"
-    );
-    for r in rows {
-        let rec = if r.recovered {
-            format!("{:.2} s ({} {})", r.recovery_s, r.band, r.unit)
-        } else {
-            format!("not recovered ({} {})", r.band, r.unit)
-        };
-        let _ = writeln!(
-            s,
-            "{:>7} {:>14} {:>5.2} {:<3} {:>6.2} {:<3} {:>10.2} {:<3} {:>6.2} {:<3} {:>18}",
-            r.channel,
-            r.controller,
-            r.rmse,
-            r.unit,
-            r.max_error,
-            r.unit,
-            r.max_after_fault,
-            r.unit,
-            r.rmse_late,
-            r.unit,
-            rec
-        );
-    }
-    s
-}
-
-const FIGS: [(&str, &str); 3] =
-    [("fig-5.3", "Fig. 5.3 no fault"), ("fig-5.4", "Fig. 5.4 LOE at 10 s"), ("fig-5.5", "Fig. 5.5 rudder stuck 5 deg")];
+const FIGS: [(&str, &str); 4] = [
+    ("fig-5.3", "Fig. 5.3 no fault"),
+    ("fig-5.4", "Fig. 5.4 LOE at 10 s"),
+    ("fig-5.5", "Fig. 5.5 rudder stuck 5 deg"),
+    ("fig-5.5-trim", "rudder stuck at the largest trimmable angle"),
+];
 
 fn series(label: &str, t: &[f64], v: impl Iterator<Item = f64>) -> Series {
     Series { label: label.into(), points: t.iter().copied().zip(v).collect(), band: None }
@@ -85,7 +56,7 @@ fn tracking_panels(flights: &[Flight], with: &[&str], actuators: bool) -> Vec<Pa
 pub(super) fn write_files(
     out: &Path,
     rows: &[ScenarioRow],
-    flights: &[(&str, Vec<Flight>)],
+    flights: &[(String, Vec<Flight>)],
     runs: &[TrainedRun],
 ) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
@@ -141,17 +112,17 @@ pub(super) fn write_files(
             }
             t.push('\n');
         }
-        let path = out.join(format!("trace-{scenario}.csv"));
+        let path = out.join(format!("trace-{}.csv", stem.trim_start_matches("fig-")));
         uav_rl::policy::write_atomic(&path, t.as_bytes())?;
         files.push(path);
-        let mut panels = tracking_panels(shown, &["sac", "sac-no-robust", "pid"], true);
+        let mut panels = tracking_panels(shown, &["sac", "sac-no-robust", "sac-thesis", "pid"], true);
         for p in &mut panels {
             p.title = format!("{title}: {}", p.title);
         }
         let path = out.join(format!("{stem}.png"));
         plot::write_png(&path, &panels, 3, 1800, 1000)?;
         files.push(path);
-        if *scenario == "loe" {
+        if scenario == "loe" {
             let mut panels = tracking_panels(shown, &["sac", "pid"], false);
             for p in &mut panels {
                 p.title = format!("Fig. 5.6 SAC vs PID, LOE: {}", p.title);
@@ -169,7 +140,7 @@ pub(super) fn write_files(
 }
 
 /// The thesis's findings per figure (chapter 5 gives no tables or numbers).
-pub const THESIS_FINDINGS: [(&str, &str); 4] = [
+pub const THESIS_FINDINGS: [(&str, &str); 5] = [
     ("none", "Fig. 5.3: \"the SAC controller is trying to minimize the overall errors and tracks the reference well\""),
     (
         "loe",
@@ -178,6 +149,10 @@ pub const THESIS_FINDINGS: [(&str, &str); 4] = [
     (
         "rudder-stuck",
         "Fig. 5.5: rudder stuck at 5 deg from 10 s: \"the system remains stable and robust. The errors in yaw and roll motion are inevitably turned to be big but they recover to normal eventually\"",
+    ),
+    (
+        "rudder-stuck-trim",
+        "(not in the thesis) the rudder stuck at the largest angle this model can trim with the aileron within its limit",
     ),
     (
         "pid",
@@ -200,30 +175,67 @@ fn mean_row<'a>(rows: impl Iterator<Item = &'a ScenarioRow>) -> Option<ChannelRo
     })
 }
 
-/// The report as text: per scenario the thesis's finding, then our figures (means over seeds)
-/// and which controller is better in the transient and after it.
+/// Mean and sample standard deviation.
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let sd = if v.len() > 1 { (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() } else { 0.0 };
+    (m, sd)
+}
+
+/// The report as text: per scenario the thesis's finding, then our figures (mean ± sd over
+/// seeds) and which controller is better in the transient and after it.
 pub fn format_report(r: &Report) -> String {
     let mut s = String::new();
     let seeds = r.runs.iter().filter(|x| x.variant == "sac" && x.axis == "lon").count();
-    for scenario in SCENARIOS {
-        let finding = THESIS_FINDINGS.iter().find(|(k, _)| *k == scenario).map(|(_, v)| *v).unwrap_or("");
+    let mut scenarios: Vec<&str> = Vec::new();
+    for x in &r.rows {
+        if !scenarios.contains(&x.scenario.as_str()) {
+            scenarios.push(&x.scenario);
+        }
+    }
+    for scenario in scenarios {
+        let key = if scenario.starts_with("rudder:stuck=") { "rudder-stuck-trim" } else { scenario };
+        let finding = THESIS_FINDINGS.iter().find(|(k, _)| *k == key).map(|(_, v)| *v).unwrap_or("");
         let _ = writeln!(s, "\n== {scenario} ==\nthesis: {finding}");
-        let _ = writeln!(s, "ours (SAC variants: mean over {seeds} seed(s)):");
+        let _ = writeln!(s, "ours (mean ± sd over {seeds} seed(s); the PID is deterministic):");
+        let _ = writeln!(
+            s,
+            "{:>7} {:>14} {:>17} {:>17} {:>17} {:>10}",
+            "channel", "controller", "RMSE", "max 10 s after", "RMSE late", "recovered"
+        );
         let mut table = Vec::new();
         for c in ["psi", "phi", "h"] {
-            for ctl in ["sac", "sac-no-robust", "pid"] {
-                if let Some(m) = mean_row(
-                    r.rows.iter().filter(|x| x.scenario == scenario && x.row.channel == c && x.row.controller == ctl),
-                ) {
-                    table.push(m);
-                }
+            for ctl in CONTROLLERS {
+                let sel: Vec<&ScenarioRow> = r
+                    .rows
+                    .iter()
+                    .filter(|x| x.scenario == scenario && x.row.channel == c && x.row.controller == ctl)
+                    .collect();
+                let Some(m) = mean_row(sel.iter().copied()) else { continue };
+                let col = |f: &dyn Fn(&ChannelRow) -> f64| {
+                    let (m, sd) = mean_sd(&sel.iter().map(|x| f(&x.row)).collect::<Vec<_>>());
+                    format!("{m:6.2} ± {sd:5.2} {:<3}", sel[0].row.unit)
+                };
+                let rec = sel.iter().filter(|x| x.row.recovered).count();
+                let _ = writeln!(
+                    s,
+                    "{:>7} {:>14} {} {} {} {:>6}/{}",
+                    c,
+                    ctl,
+                    col(&|x| x.rmse),
+                    col(&|x| x.max_after_fault),
+                    col(&|x| x.rmse_late),
+                    rec,
+                    sel.len()
+                );
+                table.push(m);
             }
         }
-        s.push_str(&format_rows(&table));
         for c in ["psi", "phi", "h"] {
             let get = |ctl: &str| table.iter().find(|x| x.channel == c && x.controller == ctl);
             if let (Some(sac), Some(pid)) = (get("sac"), get("pid")) {
-                let better = |a: f64, b: f64| if a < b { "SAC" } else { "PID" };
+                let better = |a: f64, b: f64| if a <= b { "SAC" } else { "PID" };
                 let _ = writeln!(
                     s,
                     "  {c}: transient (max error 10 s after the fault) better: {} ({:.2} vs PID {:.2}); after it (RMSE late) better: {} ({:.2} vs PID {:.2})",
@@ -237,7 +249,10 @@ pub fn format_report(r: &Report) -> String {
             }
         }
     }
-    let _ = writeln!(s, "\nthesis: {}", THESIS_FINDINGS[3].1);
+    let _ = writeln!(s, "\nthesis: {}", THESIS_FINDINGS[4].1);
+    if let Some(note) = &r.peer_note {
+        let _ = writeln!(s, "sb3-sac: {note}");
+    }
     let trained: Vec<&TrainedRun> = r.runs.iter().filter(|x| x.wall_s > 0.0).collect();
     for t in &trained {
         let _ =
@@ -245,6 +260,9 @@ pub fn format_report(r: &Report) -> String {
     }
     if trained.is_empty() {
         let _ = writeln!(s, "every run was reused (complete with the same config)");
+    }
+    for (seed, axis, w) in &r.peer_wall_s {
+        let _ = writeln!(s, "sb3-sac seed {seed} {axis}: trained in {w:.1} s");
     }
     for f in &r.files {
         let _ = writeln!(s, "wrote {}", f.display());

@@ -6,6 +6,7 @@
 pub mod fig_4_28;
 pub mod fig_4_4;
 pub mod fig_5_3;
+pub mod fig_5_3_peer;
 pub mod fig_5_3_plots;
 pub mod table_3_3;
 pub mod table_4_1;
@@ -32,6 +33,8 @@ pub struct Options {
     pub trials: Option<u32>,
     /// `--set KEY=VALUE` of every run.
     pub sets: Vec<String>,
+    /// `--peer`: the peer implementation to train beside ours (`sb3`).
+    pub peer: Option<String>,
     /// Where the runs, CSVs and PNGs go.
     pub out: PathBuf,
     /// Trainings at once.
@@ -88,6 +91,9 @@ fn given(o: &Options) -> Vec<&'static str> {
     }
     if !o.sets.is_empty() {
         v.push("set");
+    }
+    if o.peer.is_some() {
+        v.push("peer");
     }
     v
 }
