@@ -14,6 +14,9 @@
 //! - **Reward**: (5.24–5.28), see [`reward`] for the bounded `1/x²` terms and the error
 //!   scales; −100 when a command lies beyond its surface's position limit, +10 near zero
 //!   error.
+//! - **Rate**: an action is held for `action_repeat` steps of the model (default 4: the
+//!   agents decide at 5 Hz; 1 in the thesis-literal preset), the reward of an agent's step
+//!   the mean over the steps it spans ([`FtcConfig::action_repeat`]).
 //! - **Episodes**: 1,000 steps of 0.05 s (50 s), truncated, never terminated: the thesis
 //!   cuts episodes at a fixed length so that errors do not accumulate (5.3.1). References
 //!   are drawn per episode ([`reference`](mod@reference)); faults start at 10 s ([`faults`]), healthy for the
