@@ -305,7 +305,8 @@ pub fn reproduce(o: &Options) -> Result<Report> {
         }
     }
     let first = o.out.join("runs").join(format!("sac__{}", seeds[0]));
-    let all_scenarios = scenarios(&eval_config(&first, "none")?);
+    let healthy = eval_config(&first, "none")?;
+    let all_scenarios = scenarios(&healthy);
     let mut rows = Vec::new();
     let mut flights = Vec::new();
     for scenario in &all_scenarios {
@@ -344,11 +345,10 @@ pub fn reproduce(o: &Options) -> Result<Report> {
             let setup = c.setup::<uav_rl::tasks::FtcLonTask>()?;
             let episodes = setup.train.max_episodes;
             let cfg = serde_json::to_value(&setup.task)?;
-            let base = eval_config(&first, "none")?;
             let bands = [
-                ("psi", base.recovery_band_angle_deg),
-                ("phi", base.recovery_band_bank_deg),
-                ("h", base.recovery_band_altitude_m),
+                ("psi", healthy.recovery_band_angle_deg),
+                ("phi", healthy.recovery_band_bank_deg),
+                ("h", healthy.recovery_band_altitude_m),
             ];
             let steps = u64::from(setup.task.episode_steps.div_ceil(setup.task.action_repeat));
             match fig_5_3_peer::sb3_rows(&o.out, &seeds, episodes, steps, &cfg, &all_scenarios, &bands)? {
