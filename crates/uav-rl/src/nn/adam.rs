@@ -53,11 +53,57 @@ impl Adam {
         let bc1 = 1.0 - c.beta1.powi(self.t.min(i32::MAX as u64) as i32);
         let bc2_sqrt = (1.0 - c.beta2.powi(self.t.min(i32::MAX as u64) as i32)).sqrt();
         let step_size = c.lr / bc1;
-        for (((p, &g), m), v) in params.iter_mut().zip(grad).zip(&mut self.m).zip(&mut self.v) {
-            *m = flush_subnormal(c.beta1 * *m + (1.0 - c.beta1) * g);
-            *v = flush_subnormal(c.beta2 * *v + (1.0 - c.beta2) * g * g);
-            *p -= step_size * *m / (v.sqrt() / bc2_sqrt + c.eps);
+        let coef = Coef { beta1: c.beta1, beta2: c.beta2, eps: c.eps, step_size, bc2_sqrt };
+        match super::kernels::Isa::detected() {
+            #[cfg(target_arch = "x86_64")]
+            super::kernels::Isa::Avx512 | super::kernels::Isa::Avx2Fma => {
+                x86::moments(coef, params, grad, &mut self.m, &mut self.v)
+            }
+            _ => moments(coef, params, grad, &mut self.m, &mut self.v),
         }
+    }
+}
+
+/// The per-step constants of [`Adam::step`].
+#[derive(Clone, Copy)]
+struct Coef {
+    beta1: f32,
+    beta2: f32,
+    eps: f32,
+    step_size: f32,
+    bc2_sqrt: f32,
+}
+
+/// Both moments and the parameters, element by element. Every operation is a separately
+/// rounded IEEE multiply, add, divide or square root (Rust never fuses them), so the wider
+/// vectors of [`x86::moments`] give the same bits as this baseline loop; the square root and
+/// the division, a few cycles per vector, are why the width pays.
+#[inline(always)]
+fn moments(c: Coef, params: &mut [f32], grad: &[f32], m: &mut [f32], v: &mut [f32]) {
+    for (((p, &g), m), v) in params.iter_mut().zip(grad).zip(m).zip(v) {
+        *m = flush_subnormal(c.beta1 * *m + (1.0 - c.beta1) * g);
+        *v = flush_subnormal(c.beta2 * *v + (1.0 - c.beta2) * g * g);
+        *p -= c.step_size * *m / (v.sqrt() / c.bc2_sqrt + c.eps);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::Coef;
+
+    /// [`super::moments`] compiled for AVX2 (the kernels' detection has found it, and
+    /// AVX-512 implies it): 8 lanes instead of SSE's 4.
+    #[allow(unsafe_code)]
+    pub(super) fn moments(c: Coef, params: &mut [f32], grad: &[f32], m: &mut [f32], v: &mut [f32]) {
+        assert!(is_x86_feature_detected!("avx2"), "this CPU lacks AVX2");
+        // SAFETY: `wide` needs the target feature avx2, which the assertion above has just
+        // found on this CPU.
+        unsafe { wide(c, params, grad, m, v) }
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn wide(c: Coef, params: &mut [f32], grad: &[f32], m: &mut [f32], v: &mut [f32]) {
+        super::moments(c, params, grad, m, v);
     }
 }
 
@@ -100,6 +146,43 @@ mod tests {
         assert_eq!(adam.m[0], 0.0);
         assert!(adam.v[0] > 0.0, "v decays by 0.999 per step and is still normal");
         assert!(p[0].is_finite());
+    }
+
+    #[test]
+    fn wide_vectors_give_the_baseline_bits() {
+        // Odd length: the vector loop's remainder runs too; gradients spanning many
+        // magnitudes, some zero, so the subnormal flush is exercised.
+        let n = 1001;
+        let grad =
+            |t: usize| -> Vec<f32> {
+                (0..n)
+                    .map(|i| {
+                        if i % 13 == 0 {
+                            0.0
+                        } else {
+                            ((i * 7 + t) as f32 * 0.37).sin() * 10f32.powi((i % 9) as i32 - 6)
+                        }
+                    })
+                    .collect()
+            };
+        let c = AdamConfig::default();
+        let mut a = Adam::new(c, n);
+        let mut b = Adam::new(c, n);
+        let mut pa: Vec<f32> = (0..n).map(|i| (i as f32 * 0.1).cos()).collect();
+        let mut pb = pa.clone();
+        for t in 0..50 {
+            let g = grad(t);
+            a.step(&mut pa, &g);
+            // The baseline loop, whatever this CPU has.
+            b.t += 1;
+            let bc1 = 1.0 - c.beta1.powi(b.t as i32);
+            let bc2_sqrt = (1.0 - c.beta2.powi(b.t as i32)).sqrt();
+            let coef = Coef { beta1: c.beta1, beta2: c.beta2, eps: c.eps, step_size: c.lr / bc1, bc2_sqrt };
+            moments(coef, &mut pb, &g, &mut b.m, &mut b.v);
+        }
+        assert!(pa.iter().zip(&pb).all(|(x, y)| x.to_bits() == y.to_bits()));
+        assert!(a.m.iter().zip(&b.m).all(|(x, y)| x.to_bits() == y.to_bits()));
+        assert!(a.v.iter().zip(&b.v).all(|(x, y)| x.to_bits() == y.to_bits()));
     }
 
     #[test]

@@ -64,7 +64,11 @@ fn assert_close(got: f32, want: f64, scale: f64, what: &str) {
 }
 
 /// Shapes that hit full tiles, every edge tile, both forward packings and `k > KC`.
-const SHAPES: [(usize, usize, usize); 12] = [
+// (9, 8, 16), (9, 16, 8) and (20, 32, 32): layers exactly one panel wide on each instruction
+// set (8, 16, 32), whose `B` is read in place.
+const SHAPES: [(usize, usize, usize); 14] = [
+    (9, 8, 16),
+    (9, 16, 8),
     (1, 3, 1),
     (5, 37, 2),
     (1, 64, 64),

@@ -85,11 +85,17 @@ macro_rules! kernels {
                 edge: &mut [f32],
             ) -> usize {
                 let (edge, _) = edge.as_chunks_mut::<W>();
-                let (bp, _) = panel.as_chunks_mut::<W>();
-                let bp = &mut bp[..blk.kc];
                 let nw = blk.nw.min(W);
-                pack_panel::<W>(b, blk.p0, blk.j0, nw, bp);
-                let bp = &*bp;
+                let bp: &[[f32; W]] = if b.cs == 1 && b.rs == W && nw == W {
+                    // `B`'s rows are exactly a panel's rows (a layer exactly one panel
+                    // wide): read in place, the same values in the same order as packed.
+                    &b.data[blk.p0 * W..(blk.p0 + blk.kc) * W].as_chunks::<W>().0
+                } else {
+                    let (bp, _) = panel.as_chunks_mut::<W>();
+                    let bp = &mut bp[..blk.kc];
+                    pack_panel::<W>(b, blk.p0, blk.j0, nw, bp);
+                    bp
+                };
                 let blk = Block { nw, ..*blk };
                 let mut i0 = 0;
                 while i0 + MR <= m {
