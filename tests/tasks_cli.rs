@@ -215,8 +215,17 @@ fn reproductions_write_their_tables_and_plots() {
         assert!(out.join("runs").join(format!("{algo}__0")).join("policy.safetensors").is_file());
     }
     assert!(text.contains("thesis") && text.contains("1500"), "{text}");
+    assert!(text.contains("deterministic evaluations") && text.contains("guidance baseline vector-field"), "{text}");
     let csv = std::fs::read_to_string(out.join("fig-4.4.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 3 * 3, "{csv}");
+    assert!(csv.lines().next().unwrap().ends_with(",eval_success_mean,eval_success_min,eval_success_max"), "{csv}");
+    // The run's last episode is evaluated deterministically: its row carries the rate.
+    for row in csv.lines().filter(|l| l.split(',').nth(1) == Some("3")) {
+        let rate: f64 = row.split(',').nth(11).unwrap().parse().unwrap_or_else(|_| panic!("{row}"));
+        assert!((0.0..=1.0).contains(&rate), "{row}");
+    }
+    let evals = std::fs::read_to_string(out.join("runs/ddpg__0/evaluations.csv")).unwrap();
+    assert!(evals.starts_with("step,mean_return,std_return,returns,episode,success_rate\n"), "{evals}");
     png_ok(&out.join("fig-4.4-4.6.png"));
     png_ok(&out.join("fig-4.7-4.8.png"));
     // A second invocation reuses the complete runs.

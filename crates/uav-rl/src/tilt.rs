@@ -131,6 +131,8 @@ impl Default for TiltConfig {
                 eval_episodes: 10,
                 eval_seed: 1_000_000_000,
                 checkpoint_every: 5_000,
+                eval_every_episodes: 0,
+                eval_fixed_seeds: false,
             },
         }
     }

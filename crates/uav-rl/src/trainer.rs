@@ -53,6 +53,27 @@ pub struct TrainConfig {
     pub eval_seed: u64,
     /// Steps between checkpoints; 0 writes none. Default 5,000.
     pub checkpoint_every: u64,
+    /// Training episodes between deterministic evaluations, beside `eval_every`'s steps; 0
+    /// for none. An episode-based period gives learning curves against episodes (the
+    /// thesis's axis) whatever the episodes' lengths. Default 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub eval_every_episodes: u64,
+    /// Whether every evaluation flies the same episodes (seeds `eval_seed ..
+    /// eval_seed + eval_episodes`), so that a learning curve compares the policy with itself
+    /// on the same paths, winds and starts, rather than fresh draws each time. Default false.
+    #[serde(skip_serializing_if = "is_false")]
+    pub eval_fixed_seeds: bool,
+}
+
+// The two evaluation keys above are left out of a written config at their defaults, so a
+// config written before they existed reads back as the same text (a complete run is reused
+// only when its config.toml is exactly what would be written now).
+fn is_zero(v: &u64) -> bool {
+    *v == 0
+}
+
+fn is_false(v: &bool) -> bool {
+    !*v
 }
 
 impl Default for TrainConfig {
@@ -71,6 +92,8 @@ impl Default for TrainConfig {
             eval_episodes: 10,
             eval_seed: 1_000_000_000,
             checkpoint_every: 5_000,
+            eval_every_episodes: 0,
+            eval_fixed_seeds: false,
         }
     }
 }
@@ -215,11 +238,21 @@ pub struct EpisodeRecord {
 pub struct EvalRecord {
     /// Environment steps of training when it ran.
     pub step: u64,
+    /// Training episodes finished when it ran.
+    pub episode: u64,
     /// Return of every evaluation episode.
     pub returns: Vec<f64>,
+    /// Whether each evaluation episode met the task's goal; empty for tasks without one.
+    pub successes: Vec<bool>,
 }
 
 impl EvalRecord {
+    /// The share of evaluation episodes that met the task's goal, for tasks with one.
+    pub fn success_rate(&self) -> Option<f64> {
+        (!self.successes.is_empty())
+            .then(|| self.successes.iter().filter(|&&s| s).count() as f64 / self.successes.len() as f64)
+    }
+
     /// Mean return.
     pub fn mean(&self) -> f64 {
         self.returns.iter().sum::<f64>() / self.returns.len().max(1) as f64
@@ -326,8 +359,20 @@ impl<E: Env + Clone> TrainState<E> {
 /// Runs deterministic evaluation episodes of `agent` on a copy of `env` with seeds
 /// `seed, seed + 1, ...`.
 pub fn evaluate<E: Env + Clone>(agent: &mut Agent, env: &E, episodes: u32, seed: u64) -> Result<Vec<f64>> {
+    Ok(evaluate_episodes(agent, env, episodes, seed)?.into_iter().map(|(r, _)| r).collect())
+}
+
+/// As [`evaluate`], with each episode's success and metrics beside its return.
+pub fn evaluate_episodes<E: Env + Clone>(
+    agent: &mut Agent,
+    env: &E,
+    episodes: u32,
+    seed: u64,
+) -> Result<Vec<(f64, EpisodeInfo)>> {
     let k = env.shared_agents().max(1);
-    evaluate_with(&mut env.clone(), episodes, seed, |obs, action| act_rows(k, obs, action, |o, a| agent.act(o, a)))
+    evaluate_episodes_with(&mut env.clone(), episodes, seed, |obs, action| {
+        act_rows(k, obs, action, |o, a| agent.act(o, a))
+    })
 }
 
 /// Applies a one-agent `act` to each of the `k` rows of a joint observation and action.
@@ -348,8 +393,18 @@ pub fn evaluate_with<E: Env>(
     env: &mut E,
     episodes: u32,
     seed: u64,
-    mut act: impl FnMut(&[f32], &mut [f32]),
+    act: impl FnMut(&[f32], &mut [f32]),
 ) -> Result<Vec<f64>> {
+    Ok(evaluate_episodes_with(env, episodes, seed, act)?.into_iter().map(|(r, _)| r).collect())
+}
+
+/// As [`evaluate_with`], with each episode's [`Env::episode_info`] beside its return.
+pub fn evaluate_episodes_with<E: Env>(
+    env: &mut E,
+    episodes: u32,
+    seed: u64,
+    mut act: impl FnMut(&[f32], &mut [f32]),
+) -> Result<Vec<(f64, EpisodeInfo)>> {
     let mut obs = vec![0.0; env.observation_space().dim()];
     let mut action = vec![0.0; env.action_space().dim()];
     let mut returns = Vec::with_capacity(episodes as usize);
@@ -364,7 +419,7 @@ pub fn evaluate_with<E: Env>(
                 break;
             }
         }
-        returns.push(total);
+        returns.push((total, env.episode_info()));
     }
     Ok(returns)
 }
@@ -487,18 +542,22 @@ pub fn train<E: Env + Clone>(
 
         // Evaluate and checkpoint.
         let last = state.step == config.total_steps || episodes_done(state);
-        if (config.eval_every > 0 && state.step.is_multiple_of(config.eval_every)) || last {
-            let returns = evaluate(
-                &mut state.agent,
-                &state.env,
-                config.eval_episodes,
-                config.eval_seed + state.evaluations * u64::from(config.eval_episodes),
-            )?;
+        let by_episodes =
+            config.eval_every_episodes > 0 && out.done() && state.episode.is_multiple_of(config.eval_every_episodes);
+        if (config.eval_every > 0 && state.step.is_multiple_of(config.eval_every)) || by_episodes || last {
+            let first_seed = if config.eval_fixed_seeds {
+                config.eval_seed
+            } else {
+                config.eval_seed + state.evaluations * u64::from(config.eval_episodes)
+            };
+            let flown = evaluate_episodes(&mut state.agent, &state.env, config.eval_episodes, first_seed)?;
+            let returns: Vec<f64> = flown.iter().map(|(r, _)| *r).collect();
             if let Some(r) = returns.iter().find(|r| !r.is_finite()) {
                 return Err(diverged(state.step, format!("an evaluation return is {r}")));
             }
+            let successes = flown.iter().filter_map(|(_, info)| info.success).collect();
             state.evaluations += 1;
-            observer.on_eval(&EvalRecord { step: state.step, returns })?;
+            observer.on_eval(&EvalRecord { step: state.step, episode: state.episode, returns, successes })?;
         }
         let stop = observer.should_stop(state);
         if (config.checkpoint_every > 0 && state.step.is_multiple_of(config.checkpoint_every)) || last || stop {

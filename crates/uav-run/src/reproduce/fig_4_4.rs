@@ -8,6 +8,14 @@
 //! accumulated reward, mean cross-track error, each over a moving window of 10 episodes,
 //! mean and spread across seeds), and it flies every trained policy on the two evaluation
 //! paths (like Figs. 4.7 and 4.8).
+//!
+//! Fig. 4.4 is drawn two ways. The thesis counts effective episodes among the training
+//! episodes, flown with exploration noise; beside it, the same definition on the
+//! deterministic evaluations every run makes every [`EVAL_EVERY_EPISODES`] episodes, on fixed
+//! seeds disjoint from training (`train.eval_every_episodes`, `train.eval_fixed_seeds`). The
+//! vector-field guidance law (`uav eval`'s `vector-field` baseline) flies the two evaluation
+//! paths beside the policies, so a cross-track error has a classical figure to be read
+//! against.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -42,6 +50,17 @@ pub const THESIS_EPISODE_80: [Option<u64>; 3] = [None, Some(2_000), Some(1_500)]
 /// smoothing) crosses 80% on a lucky streak long before the rate holds.
 pub const HOLD_WINDOW: usize = 100;
 
+/// Training episodes between the runs' deterministic evaluations (the path-following
+/// preset's `train.eval_every_episodes`).
+pub const EVAL_EVERY_EPISODES: u64 = 50;
+
+/// The episode by which the target asks DERB-DDPG to hold 80 % on deterministic
+/// evaluations.
+pub const EVAL_TARGET_EPISODE: u64 = 1_500;
+
+/// The guidance baseline flown beside the policies.
+pub const BASELINE: &str = "vector-field";
+
 /// One training run's figures.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunFigures {
@@ -58,6 +77,10 @@ pub struct RunFigures {
     pub episode_80: Option<u64>,
     /// First episode at which the moving-window-10 success rate reaches 80%.
     pub episode_80_w10: Option<u64>,
+    /// Deterministic evaluations: (training episodes done, success rate).
+    pub evals: Vec<(f64, f64)>,
+    /// First training episode after which a deterministic evaluation succeeds >= 80 %.
+    pub eval_episode_80: Option<u64>,
     /// Success rate of the last 200 episodes.
     pub recent_success: f64,
     /// Mean |cross-track error| of the last 200 episodes (m).
@@ -72,6 +95,18 @@ pub struct RunFigures {
     pub complex: (f64, f64, f64),
 }
 
+/// The guidance baseline's figures on the evaluation paths: mean and max |cross-track
+/// error| (m), success rate.
+#[derive(Debug, Clone, Serialize)]
+pub struct BaselineFigures {
+    /// Its name.
+    pub name: String,
+    /// On the curve path.
+    pub curve: (f64, f64, f64),
+    /// On the figure-eight path.
+    pub complex: (f64, f64, f64),
+}
+
 /// The whole comparison.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
@@ -79,6 +114,8 @@ pub struct Report {
     pub episodes: u64,
     /// Every run.
     pub runs: Vec<RunFigures>,
+    /// The guidance law on the same evaluation episodes.
+    pub baseline: Option<BaselineFigures>,
     /// Files written.
     pub files: Vec<PathBuf>,
 }
@@ -96,6 +133,18 @@ impl super::Report for Report {
 fn read_metrics(dir: &Path) -> Result<Vec<(f64, f64, f64)>> {
     let c = rundir::read_metric_columns(dir, &["success", "return", "mean_cross_track_error_m"])?;
     Ok((0..c[0].len()).map(|i| (c[0][i], c[1][i], c[2][i])).collect())
+}
+
+/// `(episode, success_rate)` of every deterministic evaluation of the run in `dir` that
+/// reports one.
+fn read_evals(dir: &Path) -> Result<Vec<(f64, f64)>> {
+    let c = rundir::read_csv_columns(&dir.join("evaluations.csv"), &["episode", "success_rate"])?;
+    Ok(c[0].iter().zip(&c[1]).filter(|(e, s)| e.is_finite() && s.is_finite()).map(|(&e, &s)| (e, s)).collect())
+}
+
+/// The first evaluation at or after an episode's end whose success rate is >= 80 %.
+fn first_eval_reaching(evals: &[(f64, f64)]) -> Option<u64> {
+    evals.iter().find(|(_, s)| *s >= 0.8 - 1e-12).map(|(e, _)| *e as u64)
 }
 
 pub(crate) fn first_reaching(success: &[f64], window: usize) -> Option<u64> {
@@ -135,24 +184,15 @@ pub fn reproduce(o: &Options) -> Result<Report> {
         let success: Vec<f64> = episodes_rows.iter().map(|e| e.0).collect();
         let tail = &episodes_rows[episodes_rows.len().saturating_sub(200)..];
         let eval = |scenario: &str| -> Result<(f64, f64, f64)> {
-            let s = crate::eval::evaluate_run(
-                &dir,
-                &EvalOptions {
-                    episodes: Some(eval_episodes),
-                    seed: 2_000_000_000,
-                    scenario: Some(scenario.into()),
-                    baselines: Baselines::None,
-                    trace: Some(dir.join(format!("trace-{scenario}.csv"))),
-                    ..EvalOptions::default()
-                },
-            )?;
-            let mean = s.policy.metric("mean_cross_track_error_m").map(|m| m.mean).unwrap_or(f64::NAN);
-            let max = s.policy.metric("max_cross_track_error_m").map(|m| m.worst).unwrap_or(f64::NAN);
-            Ok((mean, max, s.policy.success_rate.unwrap_or(f64::NAN)))
+            let s = crate::eval::evaluate_run(&dir, &eval_options(&dir, scenario, eval_episodes, Baselines::None))?;
+            Ok(figures(&s.policy))
         };
+        let evals = read_evals(&dir)?;
         runs.push(RunFigures {
             algo: algo.to_string(),
             seed,
+            eval_episode_80: first_eval_reaching(&evals),
+            evals,
             episode_80: first_reaching(&success, HOLD_WINDOW),
             episode_80_w10: first_reaching(&success, 10),
             recent_success: tail.iter().map(|e| e.0).sum::<f64>() / tail.len().max(1) as f64,
@@ -165,8 +205,46 @@ pub fn reproduce(o: &Options) -> Result<Report> {
             run_dir: dir,
         });
     }
+    // The guidance law flies the same evaluation episodes (it needs no training; any run
+    // directory gives the task's config).
+    let baseline = match runs.first() {
+        Some(r) => {
+            let fly = |scenario: &str| -> Result<(f64, f64, f64)> {
+                let opts = eval_options(&r.run_dir, scenario, eval_episodes, Baselines::Named(vec![BASELINE.into()]));
+                let s = crate::eval::evaluate_run(&r.run_dir, &EvalOptions { trace: None, ..opts })?;
+                let b = s
+                    .baselines
+                    .iter()
+                    .find(|b| b.controller == BASELINE)
+                    .ok_or_else(|| RunError::failed(format!("internal: the {BASELINE} baseline was not flown")))?;
+                Ok(figures(&b.summary))
+            };
+            Some(BaselineFigures { name: BASELINE.into(), curve: fly("curve")?, complex: fly("complex")? })
+        }
+        None => None,
+    };
     let files = write_files(&o.out, &runs)?;
-    Ok(Report { episodes, runs, files })
+    Ok(Report { episodes, runs, baseline, files })
+}
+
+/// The evaluation of Figs. 4.7/4.8: `episodes` episodes of `scenario` from seed
+/// 2,000,000,000 (disjoint from training and from the runs' own evaluations).
+fn eval_options(dir: &Path, scenario: &str, episodes: u32, baselines: Baselines) -> EvalOptions {
+    EvalOptions {
+        episodes: Some(episodes),
+        seed: 2_000_000_000,
+        scenario: Some(scenario.into()),
+        baselines,
+        trace: Some(dir.join(format!("trace-{scenario}.csv"))),
+        ..EvalOptions::default()
+    }
+}
+
+/// Mean and max |cross-track error| (m) and success rate of a batch of episodes.
+fn figures(s: &uav_rl::eval::Summary) -> (f64, f64, f64) {
+    let mean = s.metric("mean_cross_track_error_m").map(|m| m.mean).unwrap_or(f64::NAN);
+    let max = s.metric("max_cross_track_error_m").map(|m| m.worst).unwrap_or(f64::NAN);
+    (mean, max, s.success_rate.unwrap_or(f64::NAN))
 }
 
 /// Mean, min and max across seeds of a per-episode quantity after a moving window of 10.
@@ -184,10 +262,30 @@ fn curve(runs: &[&RunFigures], pick: impl Fn(&(f64, f64, f64)) -> f64) -> (Vec<f
     (mean, lo, hi)
 }
 
+/// Mean, min and max across seeds of the deterministic success rate at every evaluation
+/// episode all seeds have: `(episode, mean, min, max)`.
+fn eval_curve(runs: &[&RunFigures]) -> Vec<(u64, f64, f64, f64)> {
+    let Some(first) = runs.first() else { return Vec::new() };
+    first
+        .evals
+        .iter()
+        .filter_map(|&(episode, _)| {
+            let col: Vec<f64> = runs
+                .iter()
+                .map(|r| r.evals.iter().find(|(e, _)| *e == episode).map(|(_, s)| *s))
+                .collect::<Option<_>>()?;
+            let mean = col.iter().sum::<f64>() / col.len() as f64;
+            let lo = col.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = col.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            Some((episode as u64, mean, lo, hi))
+        })
+        .collect()
+}
+
 fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     let mut csv = String::from(
-        "algo,episode,success_w10_mean,success_w10_min,success_w10_max,return_w10_mean,return_w10_min,return_w10_max,cross_track_w10_mean_m,cross_track_w10_min_m,cross_track_w10_max_m\n",
+        "algo,episode,success_w10_mean,success_w10_min,success_w10_max,return_w10_mean,return_w10_min,return_w10_max,cross_track_w10_mean_m,cross_track_w10_min_m,cross_track_w10_max_m,eval_success_mean,eval_success_min,eval_success_max\n",
     );
     let mut panels = vec![
         Panel {
@@ -208,6 +306,12 @@ fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
             y_label: "m".into(),
             ..Default::default()
         },
+        Panel {
+            title: format!("Fig. 4.4 on deterministic evaluations (every {EVAL_EVERY_EPISODES} episodes, fixed seeds)"),
+            x_label: "episode".into(),
+            y_label: "success rate".into(),
+            ..Default::default()
+        },
     ];
     for algo in ALGOS {
         let mine: Vec<&RunFigures> = runs.iter().filter(|r| r.algo == algo).collect();
@@ -215,12 +319,26 @@ fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
             continue;
         }
         let curves = [curve(&mine, |e| e.0), curve(&mine, |e| e.1), curve(&mine, |e| e.2)];
+        let evals = eval_curve(&mine);
         for i in 0..curves[0].0.len() {
             let _ = write!(csv, "{algo},{}", i + 1);
             for c in &curves {
                 let _ = write!(csv, ",{},{},{}", c.0[i], c.1[i], c.2[i]);
             }
+            match evals.iter().find(|e| e.0 == i as u64 + 1) {
+                Some(e) => {
+                    let _ = write!(csv, ",{},{},{}", e.1, e.2, e.3);
+                }
+                None => csv.push_str(",,,"),
+            }
             csv.push('\n');
+        }
+        if !evals.is_empty() {
+            panels[3].series.push(Series {
+                label: format!("{algo} ({} seeds)", mine.len()),
+                points: evals.iter().map(|e| (e.0 as f64, e.1)).collect(),
+                band: Some((evals.iter().map(|e| e.2).collect(), evals.iter().map(|e| e.3).collect())),
+            });
         }
         for (panel, (mean, lo, hi)) in panels.iter_mut().zip(curves) {
             panel.series.push(Series {
@@ -234,7 +352,7 @@ fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
     uav_rl::policy::write_atomic(&path, csv.as_bytes())?;
     files.push(path);
     let path = out.join("fig-4.4-4.6.png");
-    plot::write_png(&path, &panels, 3, 1800, 520)?;
+    plot::write_png(&path, &panels, 2, 1400, 1000)?;
     files.push(path);
 
     // Figs. 4.7/4.8: the first seed of every algorithm on both evaluation paths.
@@ -337,6 +455,60 @@ pub fn format_report(r: &Report, episodes: u64) -> String {
             mine.iter().map(|x| x.complex.1).fold(0.0, f64::max),
         );
     }
+    let _ = writeln!(
+        s,
+        "deterministic evaluations (the same definition on fixed unseen episodes every {EVAL_EVERY_EPISODES}): first episode with >= 80 % success"
+    );
+    let mut medians = Vec::new();
+    for algo in ALGOS {
+        let mine: Vec<&RunFigures> = r.runs.iter().filter(|x| x.algo == algo).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let per_seed: Vec<String> =
+            mine.iter().map(|x| x.eval_episode_80.map(|e| e.to_string()).unwrap_or_else(|| "never".into())).collect();
+        let by = mine.iter().filter(|x| x.eval_episode_80.is_some_and(|e| e <= EVAL_TARGET_EPISODE)).count();
+        let median = median_episode(&mine.iter().map(|x| x.eval_episode_80).collect::<Vec<_>>());
+        medians.push((algo, median));
+        let last: Vec<String> =
+            mine.iter().map(|x| x.evals.last().map(|e| format!("{:.0}%", 100.0 * e.1)).unwrap_or_default()).collect();
+        let _ = writeln!(
+            s,
+            "{:>10}  per seed {:<28} by episode {EVAL_TARGET_EPISODE}: {by}/{}  median {:<6} last evaluation {}",
+            algo,
+            per_seed.join(" "),
+            mine.len(),
+            median.map(|m| m.to_string()).unwrap_or_else(|| "never".into()),
+            last.join(" ")
+        );
+    }
+    if let Some(b) = &r.baseline {
+        let _ = writeln!(
+            s,
+            "guidance baseline {}: curve ct mean/max {:.2}/{:.2} m, fig-8 {:.2}/{:.2} m (success {:.0} %, {:.0} %)",
+            b.name,
+            b.curve.0,
+            b.curve.1,
+            b.complex.0,
+            b.complex.1,
+            100.0 * b.curve.2,
+            100.0 * b.complex.2
+        );
+        for algo in ALGOS {
+            let mine: Vec<&RunFigures> = r.runs.iter().filter(|x| x.algo == algo).collect();
+            if mine.is_empty() {
+                continue;
+            }
+            let mean = |f: &dyn Fn(&RunFigures) -> f64| mine.iter().map(|x| f(x)).sum::<f64>() / mine.len() as f64;
+            let _ = writeln!(
+                s,
+                "{:>10}  mean |cross-track| / the guidance law's: curve {:.2}x, fig-8 {:.2}x",
+                algo,
+                mean(&|x| x.curve.0) / b.curve.0,
+                mean(&|x| x.complex.0) / b.complex.0
+            );
+        }
+    }
     let trained: Vec<&RunFigures> = r.runs.iter().filter(|x| x.wall_s > 0.0).collect();
     if !trained.is_empty() {
         let wall: f64 = trained.iter().map(|x| x.wall_s).sum::<f64>() / trained.len() as f64;
@@ -350,9 +522,28 @@ pub fn format_report(r: &Report, episodes: u64) -> String {
     s
 }
 
+/// The median of per-seed episodes, a seed that never reached counting as later than every
+/// one that did; `None` when the median seed never reached.
+fn median_episode(v: &[Option<u64>]) -> Option<u64> {
+    let mut sorted: Vec<u64> = v.iter().map(|e| e.unwrap_or(u64::MAX)).collect();
+    sorted.sort_unstable();
+    let m = *sorted.get((sorted.len().max(1) - 1) / 2)?;
+    (m != u64::MAX).then_some(m)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn medians_count_never_as_latest() {
+        assert_eq!(median_episode(&[Some(300), None, Some(100)]), Some(300));
+        assert_eq!(median_episode(&[None, None, Some(100)]), None);
+        assert_eq!(median_episode(&[Some(50), Some(100), Some(150), None]), Some(100));
+        assert_eq!(median_episode(&[]), None);
+        assert_eq!(first_eval_reaching(&[(50.0, 0.5), (100.0, 0.8), (150.0, 0.6)]), Some(100));
+        assert_eq!(first_eval_reaching(&[(50.0, 0.7)]), None);
+    }
 
     #[test]
     fn holding_eighty_percent_needs_the_whole_window() {

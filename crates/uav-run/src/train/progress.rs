@@ -86,7 +86,8 @@ impl TrainProgress {
     }
 
     pub(crate) fn eval(&mut self, r: &EvalRecord) {
-        self.counter.note(&format!("eval at step {}: mean return {:.1} ± {:.1}", r.step, r.mean(), r.std()));
+        let success = r.success_rate().map(|v| format!(", success {:.0} %", 100.0 * v)).unwrap_or_default();
+        self.counter.note(&format!("eval at step {}: mean return {:.1} ± {:.1}{success}", r.step, r.mean(), r.std()));
     }
 
     pub(crate) fn finish(&mut self) {

@@ -226,7 +226,8 @@ impl<E: Env + Clone + Serialize> TrainObserver<E> for RunObserver<'_> {
 
     fn on_eval(&mut self, r: &EvalRecord) -> uav_rl::Result<()> {
         let returns: Vec<String> = r.returns.iter().map(|v| v.to_string()).collect();
-        writeln!(self.evals, "{},{},{},{}", r.step, r.mean(), r.std(), returns.join(" "))
+        let success = r.success_rate().map(|v| v.to_string()).unwrap_or_default();
+        writeln!(self.evals, "{},{},{},{},{},{success}", r.step, r.mean(), r.std(), returns.join(" "), r.episode)
             .map_err(|e| io(&self.dir.join("evaluations.csv"), e))?;
         self.last_eval = Some(r.mean());
         self.progress.eval(r);
@@ -292,7 +293,11 @@ pub fn run_loop<E: Env + Clone + Serialize>(
         config,
         recorder,
         metrics: rundir::open_csv(&dir.join("metrics.csv"), &header, resuming)?,
-        evals: rundir::open_csv(&dir.join("evaluations.csv"), "step,mean_return,std_return,returns", resuming)?,
+        evals: rundir::open_csv(
+            &dir.join("evaluations.csv"),
+            "step,mean_return,std_return,returns,episode,success_rate",
+            resuming,
+        )?,
         control,
         progress: TrainProgress::new(control, state.step, state.episode, &config.train),
         last_eval: None,

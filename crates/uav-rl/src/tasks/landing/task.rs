@@ -66,6 +66,8 @@ impl Task for LandingTask {
             eval_episodes: 10,
             eval_seed: 1_000_000_000,
             checkpoint_every: 20_000,
+            eval_every_episodes: 0,
+            eval_fixed_seeds: false,
         };
         Setup {
             algo: algo.into(),

@@ -38,7 +38,9 @@ impl Task for PathFollowingTask {
     /// RB1), 1,000 random steps; DERB's `eps_con` is the 50 m cross-track bound, so that its
     /// second buffer's share is the error as a fraction of the bound and stays the minority
     /// the text describes; DQN decays its epsilon over the first 200,000 steps (about 150
-    /// episodes) and picks from 7 yaw commands (every 10°).
+    /// episodes) and picks from 7 yaw commands (every 10°). Beside the thesis's count on
+    /// training episodes, the policy is flown deterministically on the same 10 unseen
+    /// episodes every 50 episodes (evaluation only: it changes nothing that is learned).
     fn preset(algo: &str, _preset: &str) -> Setup<PathFollowingConfig> {
         let mut train = TrainConfig {
             total_steps: 100_000_000,
@@ -48,8 +50,10 @@ impl Task for PathFollowingTask {
             buffer_size: 100_000,
             memory: MemoryConfig::Uniform,
             noise: NoiseConfig::OrnsteinUhlenbeck { sigma: 0.15, theta: 0.15, dt: 0.1 },
-            eval_every: 250_000,
-            eval_episodes: 5,
+            eval_every: 0,
+            eval_episodes: 10,
+            eval_every_episodes: 50,
+            eval_fixed_seeds: true,
             checkpoint_every: 250_000,
             ..TrainConfig::default()
         };
