@@ -27,6 +27,7 @@ pub mod run_plots;
 pub mod rundir;
 pub mod sim;
 pub mod sinks;
+pub mod stats;
 pub mod stop;
 pub mod sweep;
 pub mod train;

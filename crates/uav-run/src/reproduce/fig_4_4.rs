@@ -509,6 +509,7 @@ pub fn format_report(r: &Report, episodes: u64) -> String {
             );
         }
     }
+    s.push_str(&milestones(r, episodes));
     let trained: Vec<&RunFigures> = r.runs.iter().filter(|x| x.wall_s > 0.0).collect();
     if !trained.is_empty() {
         let wall: f64 = trained.iter().map(|x| x.wall_s).sum::<f64>() / trained.len() as f64;
@@ -518,6 +519,71 @@ pub fn format_report(r: &Report, episodes: u64) -> String {
     }
     for f in &r.files {
         let _ = writeln!(s, "wrote {}", f.display());
+    }
+    s
+}
+
+/// Episodes at which the algorithms are compared.
+pub const MILESTONES: [u64; 4] = [500, 1_000, 1_500, 2_000];
+
+/// Deterministic success at episode `m`: the mean of the evaluations in the 250 episodes
+/// up to it (five evaluations, 50 episodes flown), steadier than one evaluation of ten.
+fn eval_success_at(r: &RunFigures, m: u64) -> Option<f64> {
+    let v: Vec<f64> = r.evals.iter().filter(|(e, _)| *e <= m as f64 && *e > m as f64 - 250.0).map(|e| e.1).collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// Training success at episode `m` (the thesis's count): the 100 episodes up to it.
+fn train_success_at(r: &RunFigures, m: u64) -> Option<f64> {
+    let m = m as usize;
+    (r.episodes.len() >= m && m >= 100).then(|| r.episodes[m - 100..m].iter().map(|e| e.0).sum::<f64>() / 100.0)
+}
+
+/// Success at each milestone, mean ± 95 % CI over seeds, and the differences between
+/// neighbouring algorithms with Welch's interval (significant when it excludes zero).
+fn milestones(r: &Report, episodes: u64) -> String {
+    use crate::stats::{diff_ci95, mean_ci95};
+    let mut s = String::new();
+    let at = |algo: &str, m: u64, f: fn(&RunFigures, u64) -> Option<f64>| -> Vec<f64> {
+        r.runs.iter().filter(|x| x.algo == algo).filter_map(|x| f(x, m)).collect()
+    };
+    let marks: Vec<u64> = MILESTONES.iter().copied().filter(|&m| m <= episodes).collect();
+    if marks.is_empty() {
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "success at milestones, mean ± 95 % CI over seeds (det.: evaluations in the 250 episodes up to it; train: the 100 training episodes up to it)"
+    );
+    for (name, f) in [("det.", eval_success_at as fn(&RunFigures, u64) -> Option<f64>), ("train", train_success_at)] {
+        for algo in ALGOS {
+            let mut line = format!("{:>6} {:>10}", name, algo);
+            for &m in &marks {
+                let v = at(algo, m, f);
+                if v.is_empty() {
+                    continue;
+                }
+                let (mean, h) = mean_ci95(&v);
+                let _ = write!(line, "  ep {m}: {:>5.1} ± {:<5.1}%", 100.0 * mean, 100.0 * h);
+            }
+            let _ = writeln!(s, "{line}");
+        }
+    }
+    for (a, b) in [("derb-ddpg", "ddpg"), ("ddpg", "dqn")] {
+        for (name, f) in [("det.", eval_success_at as fn(&RunFigures, u64) -> Option<f64>), ("train", train_success_at)]
+        {
+            let mut line = format!("{:>6} {a} - {b}:", name);
+            for &m in &marks {
+                let (va, vb) = (at(a, m, f), at(b, m, f));
+                if va.len() < 2 || vb.len() < 2 {
+                    continue;
+                }
+                let (d, h) = diff_ci95(&va, &vb);
+                let sig = if (d - h) * (d + h) > 0.0 { "significant" } else { "not significant" };
+                let _ = write!(line, "  ep {m}: {:+.1} ± {:.1} ({sig})", 100.0 * d, 100.0 * h);
+            }
+            let _ = writeln!(s, "{line}");
+        }
     }
     s
 }

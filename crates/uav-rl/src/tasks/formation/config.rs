@@ -116,6 +116,10 @@ pub struct FormationTaskConfig {
     pub penalty: f64,
     /// Eq. 4.46's bonus. Default 10.
     pub bonus: f64,
+    /// Weight of a control-effort term, `r_e = -μ_e |a|² / a_max²` per follower (`|a|²/a_max²`
+    /// lies in `[0, 3]`), not in the thesis: (4.41-4.47) price no effort, and the policy they
+    /// train commands close to bang-bang. Default 0 (the thesis's reward).
+    pub mu_effort: f64,
     /// "Matches the desired position" (bonus and `B_flag`): closer than this (m). Default 1.
     pub match_radius_m: f64,
     /// The formation is reached when every follower is within this of its slot (m).
@@ -148,6 +152,7 @@ impl Default for FormationTaskConfig {
             mu_angle: 1.0,
             penalty: 100.0,
             bonus: 10.0,
+            mu_effort: 0.0,
             match_radius_m: 1.0,
             formed_radius_m: 2.0,
             success_steady_m: 3.0,
@@ -193,6 +198,7 @@ impl FormationTaskConfig {
             ("mu_angle", self.mu_angle),
             ("penalty", self.penalty),
             ("bonus", self.bonus),
+            ("mu_effort", self.mu_effort),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(key, v.to_string(), "a finite number >= 0");

@@ -102,6 +102,9 @@ pub struct FormationEnv {
     /// decisions counted in the last quarter.
     steady_sum: [f64; FOLLOWERS],
     effort_sum: [f64; FOLLOWERS],
+    /// Sum of each follower's |Δa| / dt over the episode.
+    #[serde(default)]
+    rate_sum: [f64; FOLLOWERS],
     steady_n: u64,
     formed_at_s: Option<f64>,
     cut: bool,
@@ -126,6 +129,7 @@ impl FormationEnv {
             episodes: 0,
             steady_sum: [0.0; FOLLOWERS],
             effort_sum: [0.0; FOLLOWERS],
+            rate_sum: [0.0; FOLLOWERS],
             steady_n: 0,
             formed_at_s: None,
             cut: false,
@@ -281,6 +285,7 @@ impl Env for FormationEnv {
         self.last_action = [[0.0; 3]; FOLLOWERS];
         self.steady_sum = [0.0; FOLLOWERS];
         self.effort_sum = [0.0; FOLLOWERS];
+        self.rate_sum = [0.0; FOLLOWERS];
         self.steady_n = 0;
         self.formed_at_s = None;
         self.cut = false;
@@ -307,6 +312,10 @@ impl Env for FormationEnv {
                 x = model.step(&x, &a, h);
             }
             self.followers[i] = x.into();
+            let [px, py, pz] = self.last_action[i];
+            if self.step > 0 {
+                self.rate_sum[i] += (a - Vector3::new(px, py, pz)).norm() / c.decision_dt_s;
+            }
             self.last_action[i] = [a.x, a.y, a.z];
             self.effort_sum[i] += a.norm();
         }
@@ -348,7 +357,9 @@ impl Env for FormationEnv {
             if steady {
                 self.steady_sum[i] += d;
             }
-            let reward = r_d + r_v + r_a + r_p + r_b;
+            let [ax, ay, az] = self.last_action[i];
+            let r_e = -c.mu_effort * (ax * ax + ay * ay + az * az) / (c.follower.max_accel_mps2.powi(2));
+            let reward = r_d + r_v + r_a + r_p + r_b + r_e;
             self.outcomes[i] = AgentOutcome { reward, terminated: strayed };
             total += reward;
         }
@@ -436,6 +447,7 @@ impl Env for FormationEnv {
             "time_to_formation_s",
             "mean_accel_mps2",
             "case",
+            "mean_accel_rate_mps3",
         ]
     }
 
@@ -459,7 +471,9 @@ impl Env for FormationEnv {
         let success = !self.cut && per.iter().all(|e| *e <= self.config.success_steady_m);
         let mut metrics = vec![mean];
         metrics.extend(per);
-        metrics.extend([self.formed_at_s.unwrap_or(f64::NAN), effort, case]);
+        // The command's rate of change: |a_t - a_{t-1}| / dt from the second step on.
+        let rate = self.rate_sum.iter().sum::<f64>() / (FOLLOWERS as f64 * self.step.saturating_sub(1).max(1) as f64);
+        metrics.extend([self.formed_at_s.unwrap_or(f64::NAN), effort, case, rate]);
         EpisodeInfo { success: Some(success), metrics }
     }
 

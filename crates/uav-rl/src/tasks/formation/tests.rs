@@ -102,3 +102,34 @@ fn exact_reset_and_checkpoint_round_trip() {
     let e = env.reset(None, &ResetOptions { state: Some(vec![0.0; 5]) }, &mut obs).unwrap_err().to_string();
     assert!(e.contains("24 finite values"), "{e}");
 }
+
+#[test]
+fn the_effort_term_prices_each_command_and_the_rate_is_measured() {
+    let cfg = FormationTaskConfig { scenario: FormationScenario::Scenario1, episode_s: 2.0, ..Default::default() };
+    let priced = FormationTaskConfig { mu_effort: 0.5, ..cfg.clone() };
+    let (mut a, mut b) = (FormationEnv::new(cfg, 0).unwrap(), FormationEnv::new(priced, 0).unwrap());
+    let mut obs = vec![0.0f32; OBS_DIM * FOLLOWERS];
+    a.reset(Some(3), &ResetOptions::default(), &mut obs).unwrap();
+    b.reset(Some(3), &ResetOptions::default(), &mut obs).unwrap();
+    let names = a.episode_metric_names();
+    let rate_at = names.iter().position(|n| *n == "mean_accel_rate_mps3").unwrap();
+    // Alternating commands of 0.5 and -0.5 of the bound on x only: |a|² / a_max² = 0.25.
+    let mut k = 0;
+    loop {
+        let s = if k % 2 == 0 { 0.5f32 } else { -0.5 };
+        let action: Vec<f32> = (0..FOLLOWERS).flat_map(|_| [s, 0.0, 0.0]).collect();
+        let (oa, ob) = (a.step(&action, &mut obs), b.step(&action, &mut obs));
+        for (ra, rb) in a.agent_outcomes().iter().zip(b.agent_outcomes()) {
+            assert!((ra.reward - 0.5 * 0.25 - rb.reward).abs() < 1e-9, "{} vs {}", ra.reward, rb.reward);
+        }
+        k += 1;
+        if oa.done() {
+            assert!(ob.done());
+            break;
+        }
+    }
+    // Each step after the first changes the command by a full bound (8 m/s² over 0.1 s).
+    let rate = a.episode_info().metrics[rate_at];
+    let want = 2.0 * 0.5 * a.config.follower.max_accel_mps2 / a.config.decision_dt_s;
+    assert!((rate - want).abs() < 1e-9, "{rate} vs {want}");
+}
