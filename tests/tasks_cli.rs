@@ -252,6 +252,7 @@ fn reproductions_write_their_tables_and_plots() {
         s(&out),
     ]);
     assert!(text.contains("Table 4.1") && text.contains("td3 + per-dcrb") && text.contains("ddpg + uniform"), "{text}");
+    assert!(text.contains("pd law") && text.contains("rate"), "{text}");
     let csv = std::fs::read_to_string(out.join("table-4.1.csv")).unwrap();
     // Two runs x three cases x one 200-episode row.
     assert_eq!(csv.lines().count(), 1 + 2 * 3, "{csv}");

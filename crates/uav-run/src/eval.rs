@@ -68,6 +68,17 @@ pub struct ControllerSummary {
     pub summary: Summary,
 }
 
+impl EvalSummary {
+    /// The figures of the baseline `name`, which these options asked for.
+    pub fn baseline(&self, name: &str) -> Result<&Summary> {
+        self.baselines
+            .iter()
+            .find(|b| b.controller == name)
+            .map(|b| &b.summary)
+            .ok_or_else(|| RunError::failed(format!("internal: the {name} baseline was not flown")))
+    }
+}
+
 /// The result of `uav eval` on one run: the policy's figures at the top (as before
 /// baselines existed), the baselines' beside them.
 #[derive(Debug, Clone, Serialize)]

@@ -12,7 +12,7 @@ const T975: [f64; 30] = [
 /// which widens the interval a little: the conservative side. Past 30 the tabulated 40,
 /// 60, 120 and infinity are interpolated in `1/dof`.
 pub fn t975(dof: f64) -> f64 {
-    if !(dof >= 1.0) {
+    if dof.is_nan() || dof < 1.0 {
         return f64::INFINITY;
     }
     let d = dof.floor();

@@ -54,6 +54,10 @@ pub const HOLD_WINDOW: usize = 100;
 /// preset's `train.eval_every_episodes`).
 pub const EVAL_EVERY_EPISODES: u64 = 50;
 
+/// The trailing episodes whose evaluations are averaged for "holds 80 %" and for the
+/// milestones (five evaluations, 50 episodes flown).
+pub const EVAL_HOLD_EPISODES: u64 = 250;
+
 /// The episode by which the target asks DERB-DDPG to hold 80 % on deterministic
 /// evaluations.
 pub const EVAL_TARGET_EPISODE: u64 = 1_500;
@@ -79,8 +83,12 @@ pub struct RunFigures {
     pub episode_80_w10: Option<u64>,
     /// Deterministic evaluations: (training episodes done, success rate).
     pub evals: Vec<(f64, f64)>,
-    /// First training episode after which a deterministic evaluation succeeds >= 80 %.
+    /// First training episode after which a deterministic evaluation succeeds >= 80 % (one
+    /// evaluation of 10 episodes: the analogue of the window-10 curve).
     pub eval_episode_80: Option<u64>,
+    /// First training episode at which the evaluations of the trailing 250 episodes (five,
+    /// 50 episodes flown) succeed >= 80 % on average: the rate holds, not one lucky draw.
+    pub eval_episode_80_hold: Option<u64>,
     /// Success rate of the last 200 episodes.
     pub recent_success: f64,
     /// Mean |cross-track error| of the last 200 episodes (m).
@@ -142,9 +150,22 @@ fn read_evals(dir: &Path) -> Result<Vec<(f64, f64)>> {
     Ok(c[0].iter().zip(&c[1]).filter(|(e, s)| e.is_finite() && s.is_finite()).map(|(&e, &s)| (e, s)).collect())
 }
 
-/// The first evaluation at or after an episode's end whose success rate is >= 80 %.
+/// The first evaluation whose success rate is >= 80 %.
 fn first_eval_reaching(evals: &[(f64, f64)]) -> Option<u64> {
     evals.iter().find(|(_, s)| *s >= 0.8 - 1e-12).map(|(e, _)| *e as u64)
+}
+
+/// The first evaluation at which the mean of the evaluations in the trailing
+/// `EVAL_HOLD_EPISODES` episodes (a full window of them) is >= 80 %.
+fn first_eval_holding(evals: &[(f64, f64)]) -> Option<u64> {
+    let full = (EVAL_HOLD_EPISODES / EVAL_EVERY_EPISODES) as usize;
+    (0..evals.len()).find_map(|i| {
+        let e = evals[i].0;
+        let window: Vec<f64> =
+            evals[..=i].iter().filter(|(x, _)| *x > e - EVAL_HOLD_EPISODES as f64).map(|(_, s)| *s).collect();
+        let mean = window.iter().sum::<f64>() / window.len() as f64;
+        (window.len() >= full && mean >= 0.8 - 1e-12).then_some(e as u64)
+    })
 }
 
 pub(crate) fn first_reaching(success: &[f64], window: usize) -> Option<u64> {
@@ -192,6 +213,7 @@ pub fn reproduce(o: &Options) -> Result<Report> {
             algo: algo.to_string(),
             seed,
             eval_episode_80: first_eval_reaching(&evals),
+            eval_episode_80_hold: first_eval_holding(&evals),
             evals,
             episode_80: first_reaching(&success, HOLD_WINDOW),
             episode_80_w10: first_reaching(&success, 10),
@@ -212,12 +234,7 @@ pub fn reproduce(o: &Options) -> Result<Report> {
             let fly = |scenario: &str| -> Result<(f64, f64, f64)> {
                 let opts = eval_options(&r.run_dir, scenario, eval_episodes, Baselines::Named(vec![BASELINE.into()]));
                 let s = crate::eval::evaluate_run(&r.run_dir, &EvalOptions { trace: None, ..opts })?;
-                let b = s
-                    .baselines
-                    .iter()
-                    .find(|b| b.controller == BASELINE)
-                    .ok_or_else(|| RunError::failed(format!("internal: the {BASELINE} baseline was not flown")))?;
-                Ok(figures(&b.summary))
+                Ok(figures(s.baseline(BASELINE)?))
             };
             Some(BaselineFigures { name: BASELINE.into(), curve: fly("curve")?, complex: fly("complex")? })
         }
@@ -459,28 +476,38 @@ pub fn format_report(r: &Report, episodes: u64) -> String {
         s,
         "deterministic evaluations (the same definition on fixed unseen episodes every {EVAL_EVERY_EPISODES}): first episode with >= 80 % success"
     );
-    let mut medians = Vec::new();
+    for (what, pick) in [
+        ("one evaluation (10 episodes)", (|x: &RunFigures| x.eval_episode_80) as fn(&RunFigures) -> Option<u64>),
+        ("holds: the evaluations of the trailing 250 episodes", |x: &RunFigures| x.eval_episode_80_hold),
+    ] {
+        let _ = writeln!(s, "  {what}:");
+        for algo in ALGOS {
+            let mine: Vec<&RunFigures> = r.runs.iter().filter(|x| x.algo == algo).collect();
+            if mine.is_empty() {
+                continue;
+            }
+            let per_seed: Vec<String> =
+                mine.iter().map(|x| pick(x).map(|e| e.to_string()).unwrap_or_else(|| "never".into())).collect();
+            let by = mine.iter().filter(|x| pick(x).is_some_and(|e| e <= EVAL_TARGET_EPISODE)).count();
+            let median = median_episode(&mine.iter().map(|x| pick(x)).collect::<Vec<_>>());
+            let _ = writeln!(
+                s,
+                "{:>10}  per seed {:<30} by episode {EVAL_TARGET_EPISODE}: {by}/{}  median {}",
+                algo,
+                per_seed.join(" "),
+                mine.len(),
+                median.map(|m| m.to_string()).unwrap_or_else(|| "never".into()),
+            );
+        }
+    }
+    let _ = writeln!(s, "  last evaluation per seed:");
     for algo in ALGOS {
         let mine: Vec<&RunFigures> = r.runs.iter().filter(|x| x.algo == algo).collect();
-        if mine.is_empty() {
-            continue;
-        }
-        let per_seed: Vec<String> =
-            mine.iter().map(|x| x.eval_episode_80.map(|e| e.to_string()).unwrap_or_else(|| "never".into())).collect();
-        let by = mine.iter().filter(|x| x.eval_episode_80.is_some_and(|e| e <= EVAL_TARGET_EPISODE)).count();
-        let median = median_episode(&mine.iter().map(|x| x.eval_episode_80).collect::<Vec<_>>());
-        medians.push((algo, median));
         let last: Vec<String> =
             mine.iter().map(|x| x.evals.last().map(|e| format!("{:.0}%", 100.0 * e.1)).unwrap_or_default()).collect();
-        let _ = writeln!(
-            s,
-            "{:>10}  per seed {:<28} by episode {EVAL_TARGET_EPISODE}: {by}/{}  median {:<6} last evaluation {}",
-            algo,
-            per_seed.join(" "),
-            mine.len(),
-            median.map(|m| m.to_string()).unwrap_or_else(|| "never".into()),
-            last.join(" ")
-        );
+        if !mine.is_empty() {
+            let _ = writeln!(s, "{:>10}  {}", algo, last.join(" "));
+        }
     }
     if let Some(b) = &r.baseline {
         let _ = writeln!(
@@ -529,7 +556,12 @@ pub const MILESTONES: [u64; 4] = [500, 1_000, 1_500, 2_000];
 /// Deterministic success at episode `m`: the mean of the evaluations in the 250 episodes
 /// up to it (five evaluations, 50 episodes flown), steadier than one evaluation of ten.
 fn eval_success_at(r: &RunFigures, m: u64) -> Option<f64> {
-    let v: Vec<f64> = r.evals.iter().filter(|(e, _)| *e <= m as f64 && *e > m as f64 - 250.0).map(|e| e.1).collect();
+    let v: Vec<f64> = r
+        .evals
+        .iter()
+        .filter(|(e, _)| *e <= m as f64 && *e > (m as f64 - EVAL_HOLD_EPISODES as f64))
+        .map(|e| e.1)
+        .collect();
     (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
 }
 
@@ -609,6 +641,14 @@ mod tests {
         assert_eq!(median_episode(&[]), None);
         assert_eq!(first_eval_reaching(&[(50.0, 0.5), (100.0, 0.8), (150.0, 0.6)]), Some(100));
         assert_eq!(first_eval_reaching(&[(50.0, 0.7)]), None);
+        let e: Vec<(f64, f64)> = [0.9, 0.9, 0.9, 0.9, 0.3, 0.9, 0.9, 0.9, 0.9, 0.9]
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| (50.0 * (i + 1) as f64, s))
+            .collect();
+        // Episodes 50-200 average 0.9 but are only four evaluations; every full window that
+        // holds the 0.3 at 250 averages 0.78; the first without it ends at 500.
+        assert_eq!(first_eval_holding(&e), Some(500));
     }
 
     #[test]

@@ -53,6 +53,8 @@ pub struct ScenarioFigures {
     pub steady_error_m: [f64; 4],
     /// Mean |a| per follower and step (m/s²).
     pub mean_accel_mps2: f64,
+    /// Mean |Δa| / dt per follower and step (m/s³).
+    pub mean_accel_rate_mps3: f64,
     /// Whether no follower strayed and each kept its steady error within bounds.
     pub success: bool,
 }
@@ -87,6 +89,8 @@ pub struct RunFigures {
 pub struct Report {
     /// Every run.
     pub runs: Vec<RunFigures>,
+    /// The PD law on scenarios 1 and 2.
+    pub baseline: Option<[ScenarioFigures; 2]>,
     /// Episodes per case.
     pub episodes_per_case: u64,
     /// Cases trained.
@@ -142,20 +146,36 @@ fn case_table(success: &[f64], per_case: u64, case: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The classical controller flown beside the policies on both scenarios.
+pub const BASELINE: &str = "pd";
+
+/// Scenario `name`'s episode (seed 0), the policy's trace kept in the run directory.
+fn scenario_options(dir: &Path, name: &str, baselines: Baselines) -> EvalOptions {
+    EvalOptions {
+        episodes: Some(1),
+        seed: 0,
+        scenario: Some(name.into()),
+        baselines,
+        trace: Some(dir.join(format!("trace-{name}.csv"))),
+        ..EvalOptions::default()
+    }
+}
+
 fn scenario(dir: &Path, name: &str) -> Result<ScenarioFigures> {
-    let s = crate::eval::evaluate_run(
-        dir,
-        &EvalOptions {
-            episodes: Some(1),
-            seed: 0,
-            scenario: Some(name.into()),
-            baselines: Baselines::None,
-            trace: Some(dir.join(format!("trace-{name}.csv"))),
-            ..EvalOptions::default()
-        },
-    )?;
-    let m = |n: &str| s.policy.metric(n).map(|m| m.mean).unwrap_or(f64::NAN);
-    Ok(ScenarioFigures {
+    let s = crate::eval::evaluate_run(dir, &scenario_options(dir, name, Baselines::None))?;
+    Ok(figures(&s.policy))
+}
+
+/// The PD law on the same scenario episode (any run directory gives the task's config).
+fn baseline_scenario(dir: &Path, name: &str) -> Result<ScenarioFigures> {
+    let opts = scenario_options(dir, name, Baselines::Named(vec![BASELINE.into()]));
+    let s = crate::eval::evaluate_run(dir, &EvalOptions { trace: None, ..opts })?;
+    Ok(figures(s.baseline(BASELINE)?))
+}
+
+fn figures(s: &uav_rl::eval::Summary) -> ScenarioFigures {
+    let m = |n: &str| s.metric(n).map(|m| m.mean).unwrap_or(f64::NAN);
+    ScenarioFigures {
         time_to_formation_s: m("time_to_formation_s"),
         steady_error_m: [
             m("f1_steady_error_m"),
@@ -164,8 +184,9 @@ fn scenario(dir: &Path, name: &str) -> Result<ScenarioFigures> {
             m("f4_steady_error_m"),
         ],
         mean_accel_mps2: m("mean_accel_mps2"),
-        success: s.policy.success_rate == Some(1.0),
-    })
+        mean_accel_rate_mps3: m("mean_accel_rate_mps3"),
+        success: s.success_rate == Some(1.0),
+    }
 }
 
 /// Trains (or reuses) every run, flies both scenarios and writes the report files.
@@ -220,8 +241,12 @@ pub fn reproduce(o: &Options) -> Result<Report> {
             success,
         });
     }
+    let baseline = match runs.first() {
+        Some(r) => Some([baseline_scenario(&r.run_dir, "scenario-1")?, baseline_scenario(&r.run_dir, "scenario-2")?]),
+        None => None,
+    };
     let files = write_files(&o.out, &runs)?;
-    Ok(Report { runs, episodes_per_case, cases, files })
+    Ok(Report { runs, baseline, episodes_per_case, cases, files })
 }
 
 fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
@@ -420,19 +445,46 @@ pub fn format_report(r: &Report) -> String {
             scen(&|y| &y.scenario_2),
         );
     }
+    if let Some([s1, s2]) = &r.baseline {
+        let one = |f: &ScenarioFigures| {
+            let formed =
+                if f.time_to_formation_s.is_nan() { "never".into() } else { format!("{:.1}", f.time_to_formation_s) };
+            format!("{formed:>6} / {:>5.2} / {:>4.2}", mean(f.steady_error_m.iter().copied()), f.mean_accel_mps2)
+        };
+        let _ = writeln!(
+            s,
+            "{:>18} {:>6} {:>22} {:>22} {:>22} {:>34} {:>34}",
+            format!("{BASELINE} law"),
+            "-",
+            "-",
+            "-",
+            "-",
+            one(s1),
+            one(s2)
+        );
+    }
     let _ = writeln!(s, "(* some seeds never formed: the mean is over those that did)");
-    let _ = writeln!(s, "\nSteady-state error per follower (m), first seed of each variant:");
+    let _ = writeln!(
+        s,
+        "\nSteady-state error per follower (m) and the command's rate |da/dt| (m/s³), first seed of each variant:"
+    );
+    let f = |e: &ScenarioFigures| {
+        let errs = e.steady_error_m.iter().map(|v| format!("{v:.2}")).collect::<Vec<_>>().join(" ");
+        format!("[{errs}] rate {:.1}", e.mean_accel_rate_mps3)
+    };
     for key in &seen {
         if let Some(y) = r.runs.iter().find(|y| (y.algo.clone(), y.buffer.clone()) == *key) {
-            let f = |e: &[f64; 4]| e.iter().map(|v| format!("{v:.2}")).collect::<Vec<_>>().join(" ");
             let _ = writeln!(
                 s,
-                "{:>18}: scenario 1 [{}], scenario 2 [{}]",
+                "{:>18}: scenario 1 {}, scenario 2 {}",
                 format!("{} + {}", key.0, key.1),
-                f(&y.scenario_1.steady_error_m),
-                f(&y.scenario_2.steady_error_m)
+                f(&y.scenario_1),
+                f(&y.scenario_2)
             );
         }
+    }
+    if let Some([s1, s2]) = &r.baseline {
+        let _ = writeln!(s, "{:>18}: scenario 1 {}, scenario 2 {}", format!("{BASELINE} law"), f(s1), f(s2));
     }
     let trained: Vec<&RunFigures> = r.runs.iter().filter(|x| x.wall_s > 0.0).collect();
     if !trained.is_empty() {
