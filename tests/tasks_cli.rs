@@ -259,3 +259,20 @@ fn reproductions_write_their_tables_and_plots() {
     png_ok(&out.join("fig-4.11.png"));
     png_ok(&out.join("scenarios.png"));
 }
+
+#[test]
+fn bench_tasks_trains_each_task_as_uav_train_does_and_reports_its_pace() {
+    let text = ok(&["bench", "tasks", "--episodes", "2"]);
+    let mut lines = text.lines();
+    assert!(lines.next().is_some_and(|l| l.starts_with("machine: ") && l.contains("logical cores")), "{text}");
+    for task in ["path-following", "formation"] {
+        let row = lines.next().unwrap_or_default();
+        assert!(row.starts_with(task), "{text}");
+        assert!(row.contains(" 2 episodes") && row.contains(&format!("(uav train {task} --seed 0 --episodes 2)")), "{row}");
+        let words: Vec<&str> = row.split_whitespace().collect();
+        let steps: u64 = words[words.iter().position(|w| *w == "steps").unwrap() - 1].parse().unwrap();
+        assert!(steps > 0, "{row}");
+    }
+    fails_with(&["bench", "tasks", "--tasks", "hover"], &["'--tasks'", "path-following, formation"]);
+    fails_with(&["bench", "tasks", "--episodes", "0"], &["'--episodes'"]);
+}

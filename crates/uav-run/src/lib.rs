@@ -12,6 +12,7 @@
 
 pub mod bench;
 pub mod bench_logging;
+pub mod bench_tasks;
 pub mod config;
 pub mod error;
 pub mod eval;

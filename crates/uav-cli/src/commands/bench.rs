@@ -20,9 +20,15 @@ pub struct BenchArgs {
     /// rl: the algorithms to run.
     #[arg(long, value_delimiter = ',', default_value = "td3,sac,ddpg")]
     algos: Vec<String>,
-    /// rl: the seed.
+    /// rl, logging, tasks: the seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// tasks: the tasks to train.
+    #[arg(long, value_delimiter = ',', default_value = "path-following,formation")]
+    tasks: Vec<String>,
+    /// tasks: train every task for this many episodes instead of its full budget.
+    #[arg(long, value_name = "N")]
+    episodes: Option<u64>,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -34,6 +40,9 @@ enum BenchTarget {
     /// What logging costs training: each task without logs, with the default logging and
     /// with every episode logged; wall time, steps/s, overhead and log sizes.
     Logging,
+    /// The slowest trainings as `uav train TASK` runs them (path following: 2,000
+    /// episodes; formation: the curriculum of 3 x 2,000): wall time, episodes, steps/s.
+    Tasks,
 }
 
 pub fn run(args: BenchArgs) -> ExitCode {
@@ -69,6 +78,20 @@ pub fn run(args: BenchArgs) -> ExitCode {
             println!("{}", uav_run::bench::machine_line());
             let scratch = std::env::temp_dir().join(format!("uav-bench-logging-{}", std::process::id()));
             let result = uav_run::bench_logging::logging(uav_run::bench_logging::CASES, args.seed, &scratch, |row| {
+                println!("{row}")
+            });
+            std::fs::remove_dir_all(&scratch).ok();
+            if let Err(e) = result {
+                eprintln!("error: {e}");
+                return ExitCode::from(if e.is_usage() { 2 } else { 1 });
+            }
+        }
+        BenchTarget::Tasks => {
+            println!("{}", uav_run::bench::machine_line());
+            let scratch = std::env::temp_dir().join(format!("uav-bench-tasks-{}", std::process::id()));
+            let tasks: Vec<&str> = args.tasks.iter().map(String::as_str).collect();
+            let control = super::control(false);
+            let result = uav_run::bench_tasks::tasks(&tasks, args.seed, args.episodes, &scratch, &control, |row| {
                 println!("{row}")
             });
             std::fs::remove_dir_all(&scratch).ok();
