@@ -15,5 +15,5 @@ pub use config::{ALGORITHMS, AlgoConfig, AlgoName, algorithm, check_action_space
 pub use ddpg::{Ddpg, DdpgConfig, DdpgLosses};
 pub use dqn::{Dqn, DqnConfig, DqnLoss, DqnLosses};
 pub use qlearning::{DenseTable, QLearning, QLearningConfig, QTable, SparseTable, UpdateRule};
-pub use sac::{Sac, SacConfig, SacLosses};
+pub use sac::{Sac, SacConfig, SacLosses, TemperatureLoss};
 pub use td3::{Td3, Td3Config, Td3Losses};

@@ -28,7 +28,13 @@
 //! - Algorithm 6 does not list the temperature step; eq. 5.12,
 //!   `L(alpha) = E[-alpha log pi - alpha H_target]`, is minimised over `log alpha` (so
 //!   `alpha = exp(log alpha)` stays positive), with its own Adam, after the policy step
-//!   and from that step's samples, with `H_target = -|A|` by default.
+//!   and from that step's samples, with `H_target = -|A|` by default. Its gradient with
+//!   respect to `log alpha` is `-alpha (log pi + H_target)` (`temperature_loss = "alpha"`,
+//!   the default). `temperature_loss = "log-alpha"` steps on `-(log pi + H_target)`
+//!   instead, the gradient of `-log alpha (log pi + H_target)`, which is what
+//!   Stable-Baselines3 and Haarnoja et al.'s own code minimise: the same fixed point
+//!   (`E[log pi] = -H_target`), reached at a different pace, because Adam's moments see a
+//!   gradient that does not shrink with `alpha`.
 //! - Importance weights of a prioritised batch weight the critic loss only, as in TD3; the
 //!   policy and temperature losses are plain means over the batch's states.
 
@@ -76,6 +82,21 @@ pub struct SacConfig {
     pub autotune_alpha: bool,
     /// Target entropy in nats; `None` means `-|A|`. Default `None`.
     pub target_entropy: Option<f32>,
+    /// Which gradient steps the temperature (see the module documentation). Default
+    /// `alpha`, the gradient of eq. 5.12.
+    pub temperature_loss: TemperatureLoss,
+}
+
+/// The loss whose gradient with respect to `log alpha` steps the temperature.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TemperatureLoss {
+    /// `-alpha (log pi + H_target)`, eq. 5.12: the gradient carries the factor `alpha`.
+    #[default]
+    Alpha,
+    /// `-log alpha (log pi + H_target)`: the gradient is `-(log pi + H_target)`
+    /// (Stable-Baselines3, Haarnoja et al.'s code).
+    LogAlpha,
 }
 
 impl Default for SacConfig {
@@ -91,6 +112,7 @@ impl Default for SacConfig {
             initial_alpha: 1.0,
             autotune_alpha: true,
             target_entropy: None,
+            temperature_loss: TemperatureLoss::Alpha,
         }
     }
 }
@@ -295,8 +317,13 @@ impl Sac {
         let mean_logp = s.logp.iter().sum::<f32>() / n as f32;
         let alpha_loss = -alpha * (mean_logp + h_target);
         if autotune {
-            // d/d(log alpha) of -alpha (log pi + H) is -alpha (log pi + H).
-            self.alpha_opt.step(&mut self.log_alpha, &[alpha_loss]);
+            let grad = match self.config.temperature_loss {
+                // d/d(log alpha) of -alpha (log pi + H) is -alpha (log pi + H).
+                TemperatureLoss::Alpha => alpha_loss,
+                // d/d(log alpha) of -log alpha (log pi + H) is -(log pi + H).
+                TemperatureLoss::LogAlpha => -(mean_logp + h_target),
+            };
+            self.alpha_opt.step(&mut self.log_alpha, &[grad]);
         }
 
         // Target critics follow slowly (eq. 5.13 with tau = 1 - rho).
@@ -500,23 +527,28 @@ mod tests {
         assert!(grad[bias_logstd0] < 0.0);
     }
 
+    /// `n` transitions of `od`-dimensional states and `ad`-dimensional actions in [-1, 1],
+    /// rewards in [-1, 0], none terminal.
+    fn random_batch(rng: &mut ChaCha8Rng, n: usize, od: usize, ad: usize) -> Batch {
+        Batch {
+            obs: (0..n * od).map(|_| rng.random_range(-1.0..1.0)).collect(),
+            actions: (0..n * ad).map(|_| rng.random_range(-1.0..1.0)).collect(),
+            rewards: (0..n).map(|_| rng.random_range(-1.0..0.0)).collect(),
+            next_obs: (0..n * od).map(|_| rng.random_range(-1.0..1.0)).collect(),
+            terminated: vec![0.0; n],
+            indices: (0..n).collect(),
+            weights: vec![1.0; n],
+            len: n,
+        }
+    }
+
     #[test]
     fn update_is_deterministic_and_tunes_alpha() {
         let run = || {
             let mut rng = ChaCha8Rng::seed_from_u64(9);
             let config = SacConfig { actor_hidden: vec![8], critic_hidden: vec![8], ..SacConfig::default() };
             let mut sac = Sac::new(config, 3, 1, &mut rng);
-            let n = 16;
-            let mut batch = Batch {
-                obs: (0..n * 3).map(|_| rng.random_range(-1.0..1.0)).collect(),
-                actions: (0..n).map(|_| rng.random_range(-1.0..1.0)).collect(),
-                rewards: (0..n).map(|_| rng.random_range(-1.0..0.0)).collect(),
-                next_obs: (0..n * 3).map(|_| rng.random_range(-1.0..1.0)).collect(),
-                terminated: vec![0.0; n],
-                indices: (0..n).collect(),
-                weights: vec![1.0; n],
-                len: n,
-            };
+            let mut batch = random_batch(&mut rng, 16, 3, 1);
             batch.terminated[3] = 1.0;
             let mut last = SacLosses::default();
             for _ in 0..5 {
@@ -532,5 +564,49 @@ mod tests {
         // so the temperature falls, by about lr per step under Adam.
         assert!(l1.alpha < 1.0 && l1.alpha > (-6e-3f32).exp(), "{}", l1.alpha);
         assert!(l1.critic.is_finite() && l1.actor.is_finite());
+    }
+
+    #[test]
+    fn each_temperature_loss_steps_log_alpha_on_its_own_gradient() {
+        // Replays the temperature's Adam (PyTorch's update) from the reported losses:
+        // "alpha" feeds it -alpha (log pi + H), "log-alpha" -(log pi + H), with alpha the
+        // temperature before the step. A fast temperature rate makes alpha move enough
+        // between steps for the two gradients to differ beyond Adam's scale invariance.
+        let run = |form: TemperatureLoss| {
+            let mut rng = ChaCha8Rng::seed_from_u64(11);
+            let config = SacConfig {
+                actor_hidden: vec![8],
+                critic_hidden: vec![8],
+                initial_alpha: 0.2,
+                alpha_lr: 0.05,
+                temperature_loss: form,
+                ..SacConfig::default()
+            };
+            let h = config.target_entropy_for(2);
+            let mut sac = Sac::new(config, 3, 2, &mut rng);
+            let batch = random_batch(&mut rng, 16, 3, 2);
+            let (b1, b2, lr, eps) = (0.9f64, 0.999f64, 0.05f64, 1e-8f64);
+            let (mut m, mut v, mut log_alpha) = (0.0f64, 0.0f64, 0.2f64.ln());
+            let mut trajectory = Vec::new();
+            for t in 1..=30 {
+                let alpha_before = log_alpha.exp();
+                let l = sac.update(&batch, &mut rng);
+                let mean_logp = -f64::from(l.entropy);
+                let g = match form {
+                    TemperatureLoss::Alpha => -alpha_before * (mean_logp + f64::from(h)),
+                    TemperatureLoss::LogAlpha => -(mean_logp + f64::from(h)),
+                };
+                m = b1 * m + (1.0 - b1) * g;
+                v = b2 * v + (1.0 - b2) * g * g;
+                let (bc1, bc2) = (1.0 - b1.powi(t), 1.0 - b2.powi(t));
+                log_alpha -= lr / bc1 * m / (v.sqrt() / bc2.sqrt() + eps);
+                let got = f64::from(l.alpha).ln();
+                assert!((got - log_alpha).abs() < 2e-5, "{form:?} step {t}: log alpha {got} vs {log_alpha}");
+                trajectory.push(l.alpha);
+            }
+            trajectory
+        };
+        let (exact, log_form) = (run(TemperatureLoss::Alpha), run(TemperatureLoss::LogAlpha));
+        assert_ne!(exact, log_form, "the two forms must step differently once alpha has moved");
     }
 }
