@@ -63,6 +63,11 @@ fn tilt_runs_are_deterministic_and_laid_out_by_stage() {
     assert_eq!(bytes(&a, "policy.safetensors"), bytes(&b, "policy.safetensors"));
     let status = std::fs::read_to_string(a.join("status.json")).unwrap();
     assert!(status.contains("\"complete\"") && status.contains("stage3-transfer"), "{status}");
+    // Each stage's training time is recorded.
+    let v: serde_json::Value = serde_json::from_str(&status).unwrap();
+    for stage in ["stage1-bc", "stage2-polish", "stage3-transfer"] {
+        assert!(v["wall_s"][stage].as_f64().is_some_and(|t| t > 0.0), "{status}");
+    }
     // The transfer stage flew the "real" model and exactly the episode budget.
     let cfg = std::fs::read_to_string(a.join("stage3-transfer").join("config.toml")).unwrap();
     assert!(cfg.contains("model = \"real\""), "{cfg}");
@@ -140,19 +145,48 @@ fn bad_input_exits_2_with_a_clear_message() {
 #[test]
 fn reproduce_fig_4_28_writes_its_tables_and_plots() {
     let out = scratch("reproduce");
-    let mut args = vec!["reproduce", "fig-4.28", "--trials", "3", "--jobs", "1", "--out", s(&out)];
+    let mut args = vec!["reproduce", "fig-4.28", "--seeds", "0..2", "--trials", "3", "--jobs", "1", "--out", s(&out)];
     args.extend_from_slice(&TINY);
     let text = ok(&args);
     assert!(text.contains("Fig. 4.28") && text.contains("transfer"), "{text}");
+    assert!(text.contains("mean ± sd over seeds 0, 1"), "{text}");
     for f in ["landing_success.csv", "fig-4.28.png", "fig-4.29.png", "summary.json"] {
         assert!(out.join(f).is_file(), "{f}");
     }
     let csv = std::fs::read_to_string(out.join("landing_success.csv")).unwrap();
     // PID, BC, BC+TD3, the transferred policy and TD3 from scratch, on two models and two
-    // motions.
-    assert_eq!(csv.lines().count(), 1 + 5 * 2 * 2, "{csv}");
-    assert!(csv.lines().any(|l| l.starts_with("pid,real,circle,3,")), "{csv}");
-    // A second call reuses both trainings.
+    // motions, for each of the two seeds.
+    assert_eq!(csv.lines().count(), 1 + 2 * 5 * 2 * 2, "{csv}");
+    for seed in ["0", "1"] {
+        assert!(csv.lines().any(|l| l.starts_with(&format!("{seed},pid,real,circle,3,"))), "{csv}");
+        assert!(out.join(format!("seed-{seed}/tilt/stage3-transfer/policy.safetensors")).is_file());
+    }
+    // The cells average the seeds: each cell's mean is the mean of its two rows.
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let cells = v["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 5 * 2 * 2);
+    let rows = v["rows"].as_array().unwrap();
+    for c in cells {
+        assert_eq!(c["seeds"], 2);
+        let same: Vec<f64> = rows
+            .iter()
+            .filter(|r| r["controller"] == c["controller"] && r["model"] == c["model"] && r["platform"] == c["platform"])
+            .map(|r| 100.0 * r["centre"].as_f64().unwrap() / 3.0)
+            .collect();
+        assert_eq!(same.len(), 2);
+        assert!((c["centre"][0].as_f64().unwrap() - 0.5 * (same[0] + same[1])).abs() < 1e-9, "{c}");
+    }
+    // Every TILT stage's training time, over the seeds.
+    for stage in ["stage1-bc", "stage2-polish", "stage3-transfer", "td3-scratch"] {
+        assert!(text.contains(&format!("stage {stage}: ")), "{text}");
+    }
+    // A second call reuses every training.
     let again = ok(&args);
-    assert!(again.contains("training tilt: reused") && again.contains("training td3-scratch: reused"), "{again}");
+    for run in ["seed-0/tilt", "seed-0/td3-scratch", "seed-1/tilt", "seed-1/td3-scratch"] {
+        assert!(again.contains(&format!("training {run}: reused")), "{again}");
+    }
+    fails_with(
+        &["reproduce", "fig-4.28", "--seed", "1", "--seeds", "0..2", "--out", s(&scratch("both-seeds"))],
+        &["--seed and --seeds"],
+    );
 }

@@ -29,10 +29,14 @@
 //!   within 3,000 steps whatever its learning rate (1e-3 to 1e-5): the fresh critics'
 //!   action gradients pointed out of the narrow band of good commands. TD3 from scratch
 //!   stays plain TD3.
+//! - Polishing updates the actor at `actor_lr` = 1e-4, a tenth of the thesis's 1e-3 (kept
+//!   for TD3 from scratch): fine-tuning a cloned actor, not learning one.
 //! - Transfer: actor, critics, targets and optimiser states are carried over; the buffer
-//!   is emptied; the budget is the thesis's: 170 episodes (its 173 selected trials) and
-//!   about 50,000 updates (18 updates per step: the polished policy's episodes on the
-//!   "real" landing model last about 16 decisions).
+//!   is emptied; the budget is the thesis's: 170 episodes (its 173 selected trials), one
+//!   update per step (about 4,000). With 18 updates per step (about 50,000, the thesis's
+//!   "iterations" over its trials) the 170 episodes' few thousand transitions were
+//!   overfitted: the "real" model's landings of seed 0 fell from 95 to 82 of 100 (shuttle)
+//!   where one update per step kept 93.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -102,6 +106,12 @@ pub struct TiltConfig {
     pub bc_weight: f32,
     /// TD3+BC's α in the transfer stage. Default 0.02.
     pub transfer_bc_weight: f32,
+    /// The actor's learning rate while polishing (`td3.actor_lr` there; its optimiser, and
+    /// with it this rate, carries over to the transfer). Default 1e-4: at the thesis's 1e-3
+    /// polishing on randomised vehicles lost centre landings on the "real" model (seed 0,
+    /// shuttle: 73 of 100 against 89 at 1e-4; with the slower kv 3 expert every simulated
+    /// centre landing became a platform landing within 20,000 steps).
+    pub actor_lr: f32,
     /// The transfer stage's training loop on the "real" system.
     pub transfer: TrainConfig,
 }
@@ -117,12 +127,13 @@ impl Default for TiltConfig {
             warmup_updates: 5_000,
             bc_weight: 0.02,
             transfer_bc_weight: 0.02,
+            actor_lr: 1e-4,
             transfer: TrainConfig {
                 total_steps: 10_000_000,
                 max_episodes: 170,
                 learning_starts: 0,
                 train_freq: 1,
-                gradient_steps: 18,
+                gradient_steps: 1,
                 batch_size: 64,
                 buffer_size: 100_000,
                 memory: MemoryConfig::Uniform,
@@ -167,6 +178,9 @@ impl TiltConfig {
         if !(self.demo_noise.is_finite() && self.demo_noise >= 0.0) {
             return bad("demo_noise", self.demo_noise.to_string(), "a number >= 0");
         }
+        if !(self.actor_lr.is_finite() && self.actor_lr > 0.0) {
+            return bad("actor_lr", self.actor_lr.to_string(), "a number > 0");
+        }
         for (key, v) in [("bc_weight", self.bc_weight), ("transfer_bc_weight", self.transfer_bc_weight)] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(key, v.to_string(), "a number >= 0");
@@ -197,7 +211,10 @@ pub fn stage_setup<T: Task>(top: &Setup<T::Config>, stage: Stage) -> Result<Setu
     let tilt = s.tilt.take().unwrap_or_default();
     if let AlgoConfig::Td3(t) = &mut s.learner {
         match stage {
-            Stage::Polish => t.bc_weight = tilt.bc_weight,
+            Stage::Polish => {
+                t.bc_weight = tilt.bc_weight;
+                t.actor_lr = tilt.actor_lr;
+            }
             Stage::Transfer => t.bc_weight = tilt.transfer_bc_weight,
             Stage::Scratch | Stage::Clone => {}
         }
@@ -357,4 +374,44 @@ pub fn transfer_state<T: Task>(
     }
     let env = T::build(&setup.task, seed)?;
     TrainState::new(agent, env, &setup.train, seed, rng)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tasks::landing::task::LandingTask;
+
+    #[test]
+    fn each_stage_trains_with_its_own_settings() {
+        let top = LandingTask::preset("td3", "thesis");
+        let tilt = top.tilt.clone().unwrap();
+        let td3 = |s: &Setup<_>| match &s.learner {
+            AlgoConfig::Td3(t) => t.clone(),
+            other => panic!("{other:?}"),
+        };
+        let polish = stage_setup::<LandingTask>(&top, Stage::Polish).unwrap();
+        assert_eq!((td3(&polish).actor_lr, td3(&polish).bc_weight), (tilt.actor_lr, tilt.bc_weight));
+        assert_eq!(polish.train.learning_starts, 0);
+        assert!(polish.task.randomize.enabled && polish.tilt.is_none());
+        let transfer = stage_setup::<LandingTask>(&top, Stage::Transfer).unwrap();
+        assert_eq!(td3(&transfer).bc_weight, tilt.transfer_bc_weight);
+        assert_eq!(transfer.train, tilt.transfer);
+        assert!(!transfer.task.randomize.enabled);
+        // TD3 from scratch keeps the thesis's learner.
+        let scratch = stage_setup::<LandingTask>(&top, Stage::Scratch).unwrap();
+        assert_eq!(td3(&scratch), td3(&top));
+        assert_eq!(td3(&scratch).actor_lr, 1e-3);
+    }
+
+    #[test]
+    fn bad_values_name_the_key() {
+        for (cfg, key) in [
+            (TiltConfig { actor_lr: 0.0, ..TiltConfig::default() }, "tilt.actor_lr"),
+            (TiltConfig { bc_weight: -1.0, ..TiltConfig::default() }, "tilt.bc_weight"),
+            (TiltConfig { stages: "bc+magic".into(), ..TiltConfig::default() }, "tilt.stages"),
+        ] {
+            let e = cfg.validate().unwrap_err().to_string();
+            assert!(e.contains(key), "{e}");
+        }
+    }
 }

@@ -20,11 +20,13 @@ pub struct ReproduceArgs {
     /// (fig-5.3: default each variant's preset, 1,000 tuned and 200 thesis-literal).
     #[arg(long)]
     episodes: Option<u64>,
-    /// table-3.3 and fig-4.28: the seed of the training runs (default 1).
+    /// table-3.3 and fig-4.28: the seed of the training runs (default 1; fig-4.28 also
+    /// takes --seeds).
     #[arg(long)]
     seed: Option<u64>,
-    /// fig-4.4 (default 0..5), table-4.1 and fig-5.3 (default 0..3): the seeds of every
-    /// algorithm or variant, a range A..B (B excluded) or a list 0,3,7.
+    /// fig-4.4 (default 0..5), table-4.1 and fig-5.3 (default 0..3), fig-4.28 (default: the
+    /// one --seed): the seeds of every algorithm, variant or TILT run, a range A..B (B
+    /// excluded) or a list 0,3,7.
     #[arg(long)]
     seeds: Option<String>,
     /// table-4.1: curriculum cases to train, 1 to 3 (default 3, the thesis's).

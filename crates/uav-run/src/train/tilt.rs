@@ -67,8 +67,33 @@ pub fn stage_config<T: Task>(top: &RunConfig, stage: Stage) -> Result<RunConfig>
     Ok(RunConfig::from_setup::<T>(setup, top.seed, &top.preset, top.log.clone()))
 }
 
-fn write_status(dir: &Path, status: &str, stage: Stage, stages: &[&str]) -> Result<()> {
-    rundir::write_status(dir, serde_json::json!({ "status": status, "stage": stage.dir(), "stages": stages }))
+/// The run's `status.json`: where it is, and each trained stage's wall time (s), kept
+/// across resumptions (a stage trained in parts sums them).
+fn write_status(
+    dir: &Path,
+    status: &str,
+    stage: Stage,
+    stages: &[&str],
+    wall_s: &serde_json::Map<String, serde_json::Value>,
+) -> Result<()> {
+    rundir::write_status(
+        dir,
+        serde_json::json!({ "status": status, "stage": stage.dir(), "stages": stages, "wall_s": wall_s }),
+    )
+}
+
+/// The stage times a previous session of this run recorded.
+fn recorded_wall_s(dir: &Path) -> serde_json::Map<String, serde_json::Value> {
+    std::fs::read(dir.join("status.json"))
+        .ok()
+        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+        .and_then(|v| v.get("wall_s").and_then(|w| w.as_object().cloned()))
+        .unwrap_or_default()
+}
+
+fn add_wall_s(times: &mut serde_json::Map<String, serde_json::Value>, stage: Stage, secs: f64) {
+    let before = times.get(stage.dir()).and_then(|v| v.as_f64()).unwrap_or(0.0);
+    times.insert(stage.dir().into(), (before + secs).into());
 }
 
 fn stages<T: Task>(dir: &Path, config: &RunConfig, control: &Control) -> Result<TrainSummary> {
@@ -77,19 +102,25 @@ fn stages<T: Task>(dir: &Path, config: &RunConfig, control: &Control) -> Result<
     let stages = plan.stages();
     let names: Vec<&str> = stages.iter().map(|s| s.dir()).collect();
     let (mut steps, mut last_eval, mut parts) = (0, None, Vec::new());
+    let mut times = recorded_wall_s(dir);
     for (i, &stage) in stages.iter().enumerate() {
         let sdir = dir.join(stage.dir());
         let scfg = stage_config::<T>(config, stage)?;
         let text = scfg.to_toml();
-        write_status(dir, "running", stage, &names)?;
+        write_status(dir, "running", stage, &names, &times)?;
         if rundir::is_complete_with(&sdir, &text) {
             continue;
         }
         control.progress.note(&format!("{}: stage {} of {}: {}", T::NAME, i + 1, stages.len(), stage.dir()));
+        if stage == Stage::Clone || !rundir::is_resumable_with(&sdir, &text) {
+            times.remove(stage.dir());
+        }
         let summary = if stage == Stage::Clone {
+            let t = Instant::now();
             rundir::prepare(&sdir, true)?;
             crate::error::write(&sdir.join("config.toml"), &text)?;
             clone_stage::<T>(&sdir, &scfg, &plan)?;
+            add_wall_s(&mut times, stage, t.elapsed().as_secs_f64());
             None
         } else if rundir::is_resumable_with(&sdir, &text) {
             Some(single::resume(&sdir, control)?)
@@ -108,9 +139,10 @@ fn stages<T: Task>(dir: &Path, config: &RunConfig, control: &Control) -> Result<
             steps += s.steps;
             last_eval = s.final_mean_return.or(last_eval);
             let complete = s.complete;
+            add_wall_s(&mut times, stage, s.wall_s);
             parts.push((stage.dir().to_string(), s));
             if !complete {
-                write_status(dir, "interrupted", stage, &names)?;
+                write_status(dir, "interrupted", stage, &names, &times)?;
                 return Ok(TrainSummary {
                     run_dir: dir.to_path_buf(),
                     complete: false,
@@ -128,7 +160,7 @@ fn stages<T: Task>(dir: &Path, config: &RunConfig, control: &Control) -> Result<
         std::fs::copy(&from, dir.join(format!("policy.{ext}")))
             .with_context(|| format!("cannot copy the policy {}", from.display()))?;
     }
-    write_status(dir, "complete", last, &names)?;
+    write_status(dir, "complete", last, &names, &times)?;
     Ok(TrainSummary {
         run_dir: dir.to_path_buf(),
         complete: true,

@@ -6,6 +6,7 @@ use uav_dynamics::models::platform::{PlatformConfig, PlatformMotion};
 use uav_dynamics::models::quadrotor_params::QuadrotorParams;
 
 use crate::error::{Result, RlError};
+use crate::tasks::landing::randomize::RandomizeConfig;
 use crate::tasks::landing::real::RealModelConfig;
 use crate::tasks::landing::reward::RewardConfig;
 
@@ -88,6 +89,9 @@ pub struct LandingConfig {
     pub model: ModelKind,
     /// How the "real" vehicle differs (used when `model = "real"`).
     pub real: RealModelConfig,
+    /// Vehicles drawn per episode on the nominal model (domain randomisation, off by
+    /// default; the landing preset trains with it).
+    pub randomize: RandomizeConfig,
     /// The reward's weights and guards.
     pub reward: RewardConfig,
     /// Physics step (s). Default 1/240 (the quadrotor model's own).
@@ -137,6 +141,7 @@ impl Default for LandingConfig {
             motion: MotionChoice::Both,
             model: ModelKind::Sim,
             real: RealModelConfig::default(),
+            randomize: RandomizeConfig::default(),
             reward: RewardConfig::default(),
             physics_dt_s: 1.0 / 240.0,
             decision_dt_s: 0.1,
@@ -172,6 +177,25 @@ impl LandingConfig {
         self.real.validate()?;
         self.real.vehicle(&self.quadrotor).validate().map_err(|e| dynamics("real", e))?;
         self.reward.validate()?;
+        self.randomize.validate(self.max_accel_z_m_s2, self.quadrotor.gravity_m_s2)?;
+        if self.randomize.enabled {
+            // Every parameter a draw sets scales monotonically, so the weakest and the
+            // lightest corner bound every drawn vehicle.
+            let r = &self.randomize;
+            for (m, t, l, d) in [
+                (r.mass_factor[1], r.thrust_factor[0], r.motor_lag_factor[1], r.drag_factor[1]),
+                (r.mass_factor[0], r.thrust_factor[1], r.motor_lag_factor[0], r.drag_factor[0]),
+            ] {
+                let corner = RealModelConfig {
+                    mass_factor: m,
+                    thrust_factor: t,
+                    motor_lag_factor: l,
+                    drag_factor: d,
+                    ..self.real
+                };
+                corner.vehicle(&self.quadrotor).validate().map_err(|e| dynamics("randomize", e))?;
+            }
+        }
         let bad = |key: &str, v: f64, accepted: &str| {
             Err(RlError::InvalidConfig { key: key.into(), value: v.to_string(), accepted: accepted.into() })
         };

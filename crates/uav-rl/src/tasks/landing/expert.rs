@@ -15,7 +15,14 @@
 //! The integral gain is zero: an integrator is a state the observation does not carry, so a
 //! memoryless actor could not clone it. Gains (our choice; the thesis gives none): kp 4 s⁻²
 //! and kd 3 s⁻¹ put the horizontal closed loop at ωn = 2 rad/s, ζ = 0.75, slow against the
-//! cascade's attitude loop (9 s⁻¹); kv 3 s⁻¹.
+//! cascade's attitude loop (9 s⁻¹); kv 6 s⁻¹. The vertical gain sets how far the sink rate
+//! runs away on a vehicle whose hover thrust the cascade underestimates (the "real" model
+//! needs 1.55 m/s² of the 2 m/s² command just to hover): the steady sink error is that
+//! shortfall over kv. At kv 3 the expert touched the "real" deck at 0.76 m/s (80 centre,
+//! 20 platform, 0 failures of 100 shuttle trials), and its clone failed 51 of them (7 when
+//! cloned on drawn vehicles); at kv 6 it touches down at 0.60 m/s (91/9/0), its clone
+//! (drawn vehicles) at 0.56 m/s (91/9/0).
+//! At 10 Hz with the "real" model's one-decision delay the loop's poles stay at |z| = 0.77.
 
 use serde::{Deserialize, Serialize};
 
@@ -31,7 +38,7 @@ pub struct ExpertConfig {
     pub kd_xy: f64,
     /// Integral gain (1/s³). Default 0 (see the module docs).
     pub ki_xy: f64,
-    /// Vertical velocity gain (1/s). Default 3.
+    /// Vertical velocity gain (1/s). Default 6.
     pub kv_z: f64,
     /// Descent speed when aligned (m/s). Default 0.5.
     pub descent_speed_m_s: f64,
@@ -51,7 +58,7 @@ impl Default for ExpertConfig {
             kp_xy: 4.0,
             kd_xy: 3.0,
             ki_xy: 0.0,
-            kv_z: 3.0,
+            kv_z: 6.0,
             descent_speed_m_s: 0.5,
             touchdown_speed_m_s: 0.3,
             flare_height_m: 0.3,

@@ -42,6 +42,7 @@
 
 pub mod config;
 pub mod expert;
+pub mod randomize;
 pub mod real;
 pub mod reward;
 pub mod task;
@@ -63,6 +64,7 @@ use uav_dynamics::wind::gauss_markov::GaussMarkovWind;
 
 pub use config::{LandingConfig, ModelKind, MotionChoice};
 pub use expert::{ExpertConfig, PidExpert};
+pub use randomize::RandomizeConfig;
 pub use real::RealModelConfig;
 pub use reward::{RewardConfig, RewardTerms, StepEvent};
 
@@ -125,6 +127,9 @@ pub struct Landing {
     cascade: QuadrotorCascade,
     platform: MovingPlatform,
     wind: Option<GaussMarkovWind>,
+    /// How this episode's vehicle differs from the nominal one: `None` on the nominal
+    /// vehicle, the "real" model's differences, or a drawn vehicle's.
+    active: Option<RealModelConfig>,
     noise_rng: ChaCha8Rng,
     substeps: usize,
     state: QuadrotorState,
@@ -161,7 +166,9 @@ impl Landing {
             ModelKind::Real => Some(GaussMarkovWind::new(&config.real.wind, config.physics_dt_s, 0).map_err(map)?),
         };
         let rng = ChaCha8Rng::seed_from_u64(seed);
+        let active = (config.model == ModelKind::Real).then_some(config.real);
         Ok(Self {
+            active,
             substeps: (config.decision_dt_s / config.physics_dt_s).round() as usize,
             vehicle,
             cascade,
@@ -212,8 +219,8 @@ impl Landing {
         let tp = self.platform_time();
         let mut p = self.state.position;
         let mut v = self.state.velocity_earth();
-        if self.config.model == ModelKind::Real {
-            let (sp, sv) = (self.config.real.position_noise_m, self.config.real.velocity_noise_m_s);
+        if let Some(real) = &self.active {
+            let (sp, sv) = (real.position_noise_m, real.velocity_noise_m_s);
             for i in 0..3 {
                 let n: f64 = StandardNormal.sample(&mut self.noise_rng);
                 p[i] += sp * n;
@@ -274,6 +281,14 @@ impl Landing {
         let bearing = self.rng.random_range(0.0..TAU);
         let wind_seed: u64 = self.rng.random();
         let noise_seed: u64 = self.rng.random();
+        // Drawn after everything else, so that without it the episodes are those of the
+        // nominal model, draw for draw.
+        if c.model == ModelKind::Sim && c.randomize.enabled {
+            let drawn = c.randomize.draw(&c.real, &mut self.rng);
+            self.vehicle = Quadrotor::new(drawn.vehicle(&c.quadrotor)).expect("validated ranges");
+            self.wind = Some(GaussMarkovWind::new(&drawn.wind, c.physics_dt_s, 0).expect("validated ranges"));
+            self.active = Some(drawn);
+        }
         let motion = match exact {
             Some(x) if x[2] >= 0.5 => PlatformMotion::Circle,
             Some(_) => PlatformMotion::Shuttle,
@@ -301,10 +316,7 @@ impl Landing {
         }
         self.noise_rng = ChaCha8Rng::seed_from_u64(noise_seed);
         self.cascade.reset();
-        self.delay = std::iter::repeat_n([0.0; 3], c.real.control_delay_steps).collect();
-        if c.model == ModelKind::Sim {
-            self.delay.clear();
-        }
+        self.delay = std::iter::repeat_n([0.0; 3], self.active.map_or(0, |a| a.control_delay_steps)).collect();
         self.outcome = None;
         self.measure();
         self.prev_dis = self.measured.error.norm();
@@ -440,7 +452,10 @@ impl Env for Landing {
         let event = if let Some(o) = touchdown {
             terminated = true;
             self.outcome = Some(o);
-            StepEvent::Touchdown { centre: o.class == LandingClass::Centre, failed: o.class == LandingClass::Failure }
+            StepEvent::Touchdown {
+                centre: o.class == LandingClass::Centre && o.sink_m_s <= self.config.reward.bonus_sink_m_s,
+                failed: o.class == LandingClass::Failure,
+            }
         } else if self.out_of_bounds() {
             terminated = true;
             StepEvent::OutOfBounds

@@ -63,6 +63,10 @@ pub struct RewardConfig {
     /// Cost of a failed end (see the module docs). Default 50: half the bonus, more than
     /// anything the distance and velocity terms collect in an episode.
     pub failure_penalty: f64,
+    /// The bonus is paid only for a centre landing sinking at most this fast relative to
+    /// the deck (m/s). Default 1.0, the crash speed (`landing.crash_speed_m_s`'s default):
+    /// "`dis_t ≈ 0`" at a rate the vehicle survives.
+    pub bonus_sink_m_s: f64,
 }
 
 impl Default for RewardConfig {
@@ -76,6 +80,7 @@ impl Default for RewardConfig {
             penalty_gain: 10.0,
             bonus: 100.0,
             failure_penalty: 50.0,
+            bonus_sink_m_s: 1.0,
         }
     }
 }
@@ -90,6 +95,7 @@ impl RewardConfig {
             ("reward.penalty_gain", self.penalty_gain),
             ("reward.bonus", self.bonus),
             ("reward.failure_penalty", self.failure_penalty),
+            ("reward.bonus_sink_m_s", self.bonus_sink_m_s),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(RlError::InvalidConfig {

@@ -10,7 +10,7 @@ use crate::task::{Baseline, Expert, ExpertBaseline, Outcomes, Setup, Task};
 use crate::tilt::TiltConfig;
 use crate::trainer::TrainConfig;
 
-use super::{ExpertConfig, Landing, LandingConfig, ModelKind, MotionChoice, PidExpert};
+use super::{ExpertConfig, Landing, LandingConfig, ModelKind, MotionChoice, PidExpert, RandomizeConfig};
 
 /// The landing task.
 #[derive(Debug, Clone, Copy, Default)]
@@ -51,6 +51,9 @@ impl Task for LandingTask {
     /// 64, Gaussian exploration sigma 0.05 (the thesis: "good control signal always lies in
     /// a narrow range"; with 0.1 the cloned actor's first noisy flights already ended in
     /// faster, off-centre touchdowns), 1,000 random steps before TD3 from scratch learns.
+    /// Training flies randomised vehicles (`landing.randomize.enabled = true`, see
+    /// [`super::randomize`]): the demonstrations, the polishing and TD3 from scratch; the
+    /// evaluation scenarios and the transfer stage fly the nominal or the "real" vehicle.
     fn preset(algo: &str, _preset: &str) -> Setup<LandingConfig> {
         let train = TrainConfig {
             total_steps: 100_000,
@@ -73,7 +76,10 @@ impl Task for LandingTask {
             algo: algo.into(),
             learner: AlgoConfig::Td3(Td3Config::default()),
             train,
-            task: LandingConfig::default(),
+            task: LandingConfig {
+                randomize: RandomizeConfig { enabled: true, ..RandomizeConfig::default() },
+                ..LandingConfig::default()
+            },
             tilt: Some(TiltConfig::default()),
         }
     }
@@ -110,7 +116,9 @@ impl Task for LandingTask {
             value: format!("{model:?} (of scenario {name:?})"),
             accepted: ModelKind::NAMES.join(", "),
         })?;
-        Ok(LandingConfig { motion, model, ..config.clone() })
+        // A scenario flies the named vehicle itself: no drawn vehicles.
+        let randomize = RandomizeConfig { enabled: false, ..config.randomize };
+        Ok(LandingConfig { motion, model, randomize, ..config.clone() })
     }
 
     fn build(config: &LandingConfig, seed: u64) -> Result<Landing> {
@@ -134,6 +142,7 @@ impl Task for LandingTask {
 
     /// The mismatched stand-in for the flight tests: the same settings on the "real" model.
     fn transfer(config: &LandingConfig) -> Option<LandingConfig> {
-        Some(LandingConfig { model: ModelKind::Real, ..config.clone() })
+        let randomize = RandomizeConfig { enabled: false, ..config.randomize };
+        Some(LandingConfig { model: ModelKind::Real, randomize, ..config.clone() })
     }
 }

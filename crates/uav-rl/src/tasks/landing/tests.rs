@@ -191,3 +191,95 @@ fn bad_configs_name_the_key() {
     assert!(c.validate().unwrap_err().to_string().contains("centre_threshold_m"));
     assert!(MotionChoice::by_name("zigzag").unwrap_err().to_string().contains("shuttle, circle, both"));
 }
+
+fn randomized(seed: u64) -> Landing {
+    let randomize = RandomizeConfig { enabled: true, ..RandomizeConfig::default() };
+    Landing::new(LandingConfig { motion: MotionChoice::Shuttle, randomize, ..LandingConfig::default() }, seed).unwrap()
+}
+
+#[test]
+fn randomised_vehicles_start_where_nominal_ones_do_and_differ_between_episodes() {
+    let mut nominal = env(MotionChoice::Shuttle, ModelKind::Sim);
+    let mut drawn = randomized(0);
+    let (mut o1, mut o2) = ([0.0f32; 9], [0.0f32; 9]);
+    let mut climbs = Vec::new();
+    for seed in 0..40 {
+        nominal.reset(Some(seed), &ResetOptions::default(), &mut o1).unwrap();
+        drawn.reset(Some(seed), &ResetOptions::default(), &mut o2).unwrap();
+        // The vehicle is drawn after the start: the same start, the same deck.
+        assert_eq!(nominal.quadrotor().position, drawn.quadrotor().position);
+        assert_eq!(nominal.phase_s, drawn.phase_s);
+        for _ in 0..10 {
+            nominal.step(&[0.0; 3], &mut o1);
+            drawn.step(&[0.0; 3], &mut o2);
+        }
+        // On zero commands for 1 s the nominal vehicle hovers; a drawn one sinks when it is
+        // heavier or weaker than the cascade believes, and climbs when it is lighter.
+        assert!((nominal.quadrotor().altitude_m() - 1.5).abs() < 0.01);
+        climbs.push(drawn.quadrotor().altitude_m() - 1.5);
+    }
+    let lo = climbs.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = climbs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    assert!(lo < -0.2 && hi > 0.1, "altitude changes {lo} .. {hi}");
+    // The same seed draws the same vehicles; a checkpoint replays a drawn episode.
+    let mut a = randomized(7);
+    let mut b = randomized(7);
+    a.reset(Some(7), &ResetOptions::default(), &mut o1).unwrap();
+    b.reset(Some(7), &ResetOptions::default(), &mut o2).unwrap();
+    for _ in 0..12 {
+        a.step(&[0.1, -0.2, 0.3], &mut o1);
+        b.step(&[0.1, -0.2, 0.3], &mut o2);
+    }
+    assert_eq!(o1, o2);
+    let mut c: Landing = postcard::from_bytes(&postcard::to_allocvec(&a).unwrap()).unwrap();
+    assert_eq!(a.state(), c.state());
+    for _ in 0..12 {
+        let (r1, r2) = (a.step(&[0.2, 0.1, -0.4], &mut o1), c.step(&[0.2, 0.1, -0.4], &mut o2));
+        assert_eq!(r1.reward.to_bits(), r2.reward.to_bits());
+        assert_eq!(o1, o2);
+    }
+    a.reset(None, &ResetOptions::default(), &mut o1).unwrap();
+    c.reset(None, &ResetOptions::default(), &mut o2).unwrap();
+    assert_eq!(o1, o2);
+}
+
+#[test]
+fn the_preset_trains_on_drawn_vehicles_and_every_scenario_flies_the_named_one() {
+    use crate::task::Task;
+    use crate::tasks::landing::task::LandingTask;
+    let preset = LandingTask::preset("td3", "thesis").task;
+    assert!(preset.randomize.enabled);
+    for name in LandingTask::SCENARIOS {
+        let c = LandingTask::scenario(&preset, name).unwrap();
+        assert!(!c.randomize.enabled, "{name}");
+    }
+    let real = LandingTask::transfer(&preset).unwrap();
+    assert!(!real.randomize.enabled && real.model == ModelKind::Real);
+    // The gym environment's defaults are the nominal vehicle.
+    assert!(!LandingConfig::default().randomize.enabled);
+}
+
+#[test]
+fn the_bonus_needs_a_touchdown_slower_than_its_limit() {
+    // The expert's centre landings sink at about 0.3 m/s: paid under the default limit
+    // (the crash speed), not under a limit of 0.2 m/s.
+    for (limit, paid) in [(1.0, 100.0), (0.2, 0.0)] {
+        let mut c = LandingConfig { motion: MotionChoice::Circle, ..LandingConfig::default() };
+        c.reward.bonus_sink_m_s = limit;
+        let mut e = Landing::new(c.clone(), 0).unwrap();
+        let mut expert = PidExpert::new(ExpertConfig::default(), &c);
+        let (mut obs, mut a) = ([0.0f32; 9], [0.0f32; 3]);
+        e.reset(Some(1), &ResetOptions::default(), &mut obs).unwrap();
+        expert.reset();
+        loop {
+            expert.act(&obs, &mut a);
+            if e.step(&a, &mut obs).done() {
+                break;
+            }
+        }
+        let info = e.episode_info();
+        assert_eq!(info.metrics[0], LandingClass::Centre.code(), "{info:?}");
+        let bonus = e.info().iter().find(|(n, _)| *n == "r_bonus").unwrap().1;
+        assert_eq!(bonus, paid, "limit {limit}");
+    }
+}
