@@ -64,9 +64,10 @@ fn tilt_runs_are_deterministic_and_laid_out_by_stage() {
     let status = std::fs::read_to_string(a.join("status.json")).unwrap();
     assert!(status.contains("\"complete\"") && status.contains("stage3-transfer"), "{status}");
     // Each stage's training time is recorded.
-    let v: serde_json::Value = serde_json::from_str(&status).unwrap();
+    let timing = std::fs::read_to_string(a.join("timing.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&timing).unwrap();
     for stage in ["stage1-bc", "stage2-polish", "stage3-transfer"] {
-        assert!(v["wall_s"][stage].as_f64().is_some_and(|t| t > 0.0), "{status}");
+        assert!(v["wall_s"][stage].as_f64().is_some_and(|t| t > 0.0), "{timing}");
     }
     // The transfer stage flew the "real" model and exactly the episode budget.
     let cfg = std::fs::read_to_string(a.join("stage3-transfer").join("config.toml")).unwrap();
@@ -185,6 +186,10 @@ fn reproduce_fig_4_28_writes_its_tables_and_plots() {
     for run in ["seed-0/tilt", "seed-0/td3-scratch", "seed-1/tilt", "seed-1/td3-scratch"] {
         assert!(again.contains(&format!("training {run}: reused")), "{again}");
     }
+    // A changed TILT plan retrains.
+    args.extend_from_slice(&["--set", "tilt.transfer_keep_buffer=false"]);
+    let changed = ok(&args);
+    assert!(!changed.contains("training seed-0/tilt: reused"), "{changed}");
     fails_with(
         &["reproduce", "fig-4.28", "--seed", "1", "--seeds", "0..2", "--out", s(&scratch("both-seeds"))],
         &["--seed and --seeds"],

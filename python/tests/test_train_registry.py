@@ -42,6 +42,8 @@ TINY_TILT = {
 
 
 RECORDINGS = (".mcap", ".rrd")
+# Wall-clock times: the one file besides the recordings that differs between two runs.
+TIMINGS = ("timing.json",)
 
 
 def tree(root: Path) -> dict[str, bytes]:
@@ -105,7 +107,7 @@ def test_same_run_directory_as_the_command_line(tmp_path, uav_bin, trainable):
     policies = [k for k in a if k.endswith("policy.safetensors")]
     expected = len(trainable.members) if trainable.members else (4 if trainable.tilt else 1)
     assert len(policies) == expected, policies
-    differ = [k for k in a if a[k] != b[k] and not k.endswith(RECORDINGS)]
+    differ = [k for k in a if a[k] != b[k] and not k.endswith(RECORDINGS + TIMINGS)]
     assert differ == [], differ
     recordings = [k for k in a if k.endswith(RECORDINGS)]
     assert recordings, "training writes its recordings"

@@ -31,12 +31,15 @@
 //!   stays plain TD3.
 //! - Polishing updates the actor at `actor_lr` = 1e-4, a tenth of the thesis's 1e-3 (kept
 //!   for TD3 from scratch): fine-tuning a cloned actor, not learning one.
-//! - Transfer: actor, critics, targets and optimiser states are carried over; the buffer
-//!   is emptied; the budget is the thesis's: 170 episodes (its 173 selected trials), one
-//!   update per step (about 4,000). With 18 updates per step (about 50,000, the thesis's
+//! - Transfer: actor, critics, targets and optimiser states are carried over, and so is
+//!   the polishing's replay buffer (`transfer_keep_buffer`; Algorithm 5 leaves what the
+//!   transfer learns from open, the thesis selected its successful trials): the "real"
+//!   transitions join the simulated ones rather than replacing them; the budget is the
+//!   thesis's: 170 episodes (its 173 selected trials), one update per step (about 4,000).
+//!   From an empty buffer with 18 updates per step (about 50,000, the thesis's
 //!   "iterations" over its trials) the 170 episodes' few thousand transitions were
-//!   overfitted: the "real" model's landings of seed 0 fell from 95 to 82 of 100 (shuttle)
-//!   where one update per step kept 93.
+//!   overfitted: the "real" model's centre landings (seeds 0-2, shuttle) fell to 70.0 %
+//!   against 88.0 % at one update per step and 92.0 % with the buffer kept.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -106,6 +109,13 @@ pub struct TiltConfig {
     pub bc_weight: f32,
     /// TD3+BC's α in the transfer stage. Default 0.02.
     pub transfer_bc_weight: f32,
+    /// Whether the transfer keeps the polishing's replay buffer (its simulated
+    /// transitions, the transfer's own added to them) instead of starting from an empty
+    /// one. Default true: from an empty buffer the 170 episodes' few thousand transitions
+    /// cost centre landings on the "real" model (seeds 0-2: polished 91.0 and 96.0 %,
+    /// transferred 88.0 and 87.7 %, shuttle and circle); on top of the simulated ones
+    /// they keep them (92.0 and 95.7 %).
+    pub transfer_keep_buffer: bool,
     /// The actor's learning rate while polishing (`td3.actor_lr` there; its optimiser, and
     /// with it this rate, carries over to the transfer). Default 1e-4: at the thesis's 1e-3
     /// polishing on randomised vehicles lost centre landings on the "real" model (seed 0,
@@ -128,6 +138,7 @@ impl Default for TiltConfig {
             bc_weight: 0.02,
             transfer_bc_weight: 0.02,
             actor_lr: 1e-4,
+            transfer_keep_buffer: true,
             transfer: TrainConfig {
                 total_steps: 10_000_000,
                 max_episodes: 170,
@@ -361,10 +372,13 @@ pub fn polish_state<T: Task>(
 }
 
 /// Step 3's start: the whole learner of step 2 (networks, targets, optimiser states) with
-/// the transfer stage's TD3+BC weight, on the transfer target, with an empty buffer.
+/// the transfer stage's TD3+BC weight, on the transfer target, with an empty buffer, or,
+/// with `keep_buffer` (`tilt.transfer_keep_buffer`), the polishing's buffer, to which the
+/// transfer's transitions are added.
 pub fn transfer_state<T: Task>(
     polished: TrainState<T::Env>,
     setup: &Setup<T::Config>,
+    keep_buffer: bool,
     seed: u64,
     rng: ChaCha8Rng,
 ) -> Result<TrainState<T::Env>> {
@@ -373,7 +387,11 @@ pub fn transfer_state<T: Task>(
         t.config.bc_weight = cfg.bc_weight;
     }
     let env = T::build(&setup.task, seed)?;
-    TrainState::new(agent, env, &setup.train, seed, rng)
+    let mut state = TrainState::new(agent, env, &setup.train, seed, rng)?;
+    if keep_buffer {
+        state.buffer = polished.buffer;
+    }
+    Ok(state)
 }
 
 #[cfg(test)]
@@ -401,6 +419,30 @@ mod tests {
         let scratch = stage_setup::<LandingTask>(&top, Stage::Scratch).unwrap();
         assert_eq!(td3(&scratch), td3(&top));
         assert_eq!(td3(&scratch).actor_lr, 1e-3);
+    }
+
+    #[test]
+    fn the_transfer_keeps_the_polishing_buffer_only_when_asked() {
+        let mut top = LandingTask::preset("td3", "thesis");
+        top.train.buffer_size = 1_000;
+        let tilt = TiltConfig { demo_episodes: 2, warmup_episodes: 1, warmup_updates: 5, ..TiltConfig::default() };
+        let polish = stage_setup::<LandingTask>(&top, Stage::Polish).unwrap();
+        let transfer = stage_setup::<LandingTask>(&top, Stage::Transfer).unwrap();
+        let cloned = clone_expert::<LandingTask>(&polish, &tilt, 3).unwrap();
+        let mut polished =
+            polish_state::<LandingTask>(cloned.actor, &polish, &tilt, 3, ChaCha8Rng::seed_from_u64(1)).unwrap();
+        // The polishing's warm-up buffer is discarded: the stage starts empty.
+        assert_eq!(polished.buffer.len(), 0);
+        let (obs, act) = ([0.1f32; 9], [0.0f32; 3]);
+        for _ in 0..40 {
+            polished.buffer.push(&obs, &act, 1.0, &obs, false);
+        }
+        for (keep, len) in [(true, 40), (false, 0)] {
+            let state =
+                transfer_state::<LandingTask>(polished.clone(), &transfer, keep, 3, ChaCha8Rng::seed_from_u64(2))
+                    .unwrap();
+            assert_eq!(state.buffer.len(), len, "keep {keep}");
+        }
     }
 
     #[test]

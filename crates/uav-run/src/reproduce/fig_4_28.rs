@@ -449,12 +449,7 @@ pub fn format_report(r: &Report) -> String {
     s
 }
 
-/// The stage times (s) a TILT run's `status.json` recorded (none for a run without them).
+/// The stage times (s) a TILT run recorded.
 fn recorded_stage_wall_s(dir: &Path) -> Vec<(String, f64)> {
-    let status =
-        std::fs::read(dir.join("status.json")).ok().and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok());
-    status
-        .and_then(|v| v.get("wall_s").and_then(|w| w.as_object().cloned()))
-        .map(|m| m.into_iter().filter_map(|(k, v)| v.as_f64().map(|x| (k, x))).collect())
-        .unwrap_or_default()
+    crate::train::tilt::recorded_wall_s(dir).into_iter().filter_map(|(k, v)| v.as_f64().map(|x| (k, x))).collect()
 }

@@ -5,12 +5,13 @@
 //!   run.json               {"kind": "tilt", "task": ..., "stages": [...]}
 //!   config.toml            everything as resolved, with the [tilt] section
 //!   status.json            {"status": "running" | "interrupted" | "complete", "stage": ..., "stages": [...]}
+//!   timing.json            {"wall_s": {STAGE: seconds of training, ...}}
 //!   policy.safetensors     the last stage's policy (a copy)
 //!   policy.json
 //!   stage1-bc/             step 1: the expert's demonstrations cloned into the actor
 //!     config.toml status.json policy.* metrics.csv (epoch, loss) demonstrations.json
 //!   stage2-polish/         step 2: TD3 from the cloned actor, fresh critics, empty buffer
-//!   stage3-transfer/       step 3: the whole learner on the transfer target, empty buffer
+//!   stage3-transfer/       step 3: the whole learner and its buffer on the transfer target
 //!   td3-scratch/           stages = "none": TD3 from a random actor
 //! ```
 //!
@@ -67,24 +68,24 @@ pub fn stage_config<T: Task>(top: &RunConfig, stage: Stage) -> Result<RunConfig>
     Ok(RunConfig::from_setup::<T>(setup, top.seed, &top.preset, top.log.clone()))
 }
 
-/// The run's `status.json`: where it is, and each trained stage's wall time (s), kept
-/// across resumptions (a stage trained in parts sums them).
-fn write_status(
-    dir: &Path,
-    status: &str,
-    stage: Stage,
-    stages: &[&str],
-    wall_s: &serde_json::Map<String, serde_json::Value>,
-) -> Result<()> {
-    rundir::write_status(
-        dir,
-        serde_json::json!({ "status": status, "stage": stage.dir(), "stages": stages, "wall_s": wall_s }),
-    )
+fn write_status(dir: &Path, status: &str, stage: Stage, stages: &[&str]) -> Result<()> {
+    rundir::write_status(dir, serde_json::json!({ "status": status, "stage": stage.dir(), "stages": stages }))
 }
 
-/// The stage times a previous session of this run recorded.
-fn recorded_wall_s(dir: &Path) -> serde_json::Map<String, serde_json::Value> {
-    std::fs::read(dir.join("status.json"))
+/// `timing.json`: each trained stage's wall time (s), kept across resumptions (a stage
+/// trained in parts sums them). Apart from the recordings it is the one file two runs of
+/// the same seed do not share byte for byte.
+pub const TIMING_FILE: &str = "timing.json";
+
+fn write_timing(dir: &Path, wall_s: &serde_json::Map<String, serde_json::Value>) -> Result<()> {
+    let text = serde_json::to_vec_pretty(&serde_json::json!({ "wall_s": wall_s }))?;
+    uav_rl::policy::write_atomic(&dir.join(TIMING_FILE), &text)?;
+    Ok(())
+}
+
+/// The stage times (s) recorded in `dir`'s `timing.json` (none when it has none).
+pub fn recorded_wall_s(dir: &Path) -> serde_json::Map<String, serde_json::Value> {
+    std::fs::read(dir.join(TIMING_FILE))
         .ok()
         .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
         .and_then(|v| v.get("wall_s").and_then(|w| w.as_object().cloned()))
@@ -107,7 +108,7 @@ fn stages<T: Task>(dir: &Path, config: &RunConfig, control: &Control) -> Result<
         let sdir = dir.join(stage.dir());
         let scfg = stage_config::<T>(config, stage)?;
         let text = scfg.to_toml();
-        write_status(dir, "running", stage, &names, &times)?;
+        write_status(dir, "running", stage, &names)?;
         if rundir::is_complete_with(&sdir, &text) {
             continue;
         }
@@ -121,6 +122,7 @@ fn stages<T: Task>(dir: &Path, config: &RunConfig, control: &Control) -> Result<
             crate::error::write(&sdir.join("config.toml"), &text)?;
             clone_stage::<T>(&sdir, &scfg, &plan)?;
             add_wall_s(&mut times, stage, t.elapsed().as_secs_f64());
+            write_timing(dir, &times)?;
             None
         } else if rundir::is_resumable_with(&sdir, &text) {
             Some(single::resume(&sdir, control)?)
@@ -130,7 +132,7 @@ fn stages<T: Task>(dir: &Path, config: &RunConfig, control: &Control) -> Result<
             crate::error::write(&sdir.join("config.toml"), &text)?;
             let state = match stage {
                 Stage::Polish => polish_state::<T>(&dir.join(Stage::Clone.dir()), &scfg, &plan)?,
-                Stage::Transfer => transfer_state::<T>(&dir.join(Stage::Polish.dir()), &scfg)?,
+                Stage::Transfer => transfer_state::<T>(&dir.join(Stage::Polish.dir()), &scfg, &plan)?,
                 Stage::Scratch | Stage::Clone => single::fresh_state::<T>(&scfg)?,
             };
             Some(single::run_loop(&sdir, &scfg, state, control, false)?)
@@ -140,9 +142,10 @@ fn stages<T: Task>(dir: &Path, config: &RunConfig, control: &Control) -> Result<
             last_eval = s.final_mean_return.or(last_eval);
             let complete = s.complete;
             add_wall_s(&mut times, stage, s.wall_s);
+            write_timing(dir, &times)?;
             parts.push((stage.dir().to_string(), s));
             if !complete {
-                write_status(dir, "interrupted", stage, &names, &times)?;
+                write_status(dir, "interrupted", stage, &names)?;
                 return Ok(TrainSummary {
                     run_dir: dir.to_path_buf(),
                     complete: false,
@@ -160,7 +163,7 @@ fn stages<T: Task>(dir: &Path, config: &RunConfig, control: &Control) -> Result<
         std::fs::copy(&from, dir.join(format!("policy.{ext}")))
             .with_context(|| format!("cannot copy the policy {}", from.display()))?;
     }
-    write_status(dir, "complete", last, &names, &times)?;
+    write_status(dir, "complete", last, &names)?;
     Ok(TrainSummary {
         run_dir: dir.to_path_buf(),
         complete: true,
@@ -216,9 +219,10 @@ fn polish_state<T: Task>(bc_dir: &Path, c: &RunConfig, plan: &tilt::TiltConfig) 
     Ok(tilt::polish_state::<T>(actor, &setup, plan, c.seed, loop_rng(c.seed))?)
 }
 
-fn transfer_state<T: Task>(polish_dir: &Path, c: &RunConfig) -> Result<TrainState<T::Env>> {
+fn transfer_state<T: Task>(polish_dir: &Path, c: &RunConfig, plan: &tilt::TiltConfig) -> Result<TrainState<T::Env>> {
     let ckpt = rundir::latest_checkpoint(polish_dir).context("the polished stage has no final checkpoint")?;
     let polished: TrainState<T::Env> = checkpoint::load(&ckpt)?;
     let setup = c.setup::<T>()?;
-    Ok(tilt::transfer_state::<T>(polished, &setup, c.seed, loop_rng(c.seed ^ 0x2545_f491_4f6c_dd1d))?)
+    let rng = loop_rng(c.seed ^ 0x2545_f491_4f6c_dd1d);
+    Ok(tilt::transfer_state::<T>(polished, &setup, plan.transfer_keep_buffer, c.seed, rng)?)
 }
