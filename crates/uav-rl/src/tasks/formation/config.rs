@@ -122,6 +122,16 @@ pub struct FormationTaskConfig {
     pub mu_effort: f64,
     /// "Matches the desired position" (bonus and `B_flag`): closer than this (m). Default 1.
     pub match_radius_m: f64,
+    /// The bonus falls linearly from its full value at the slot to 0 at `match_radius_m`
+    /// instead of being paid in full anywhere inside it (eq. 4.46's flat bonus, the
+    /// default false). Not in the thesis. Why it was tried: with the flat bonus nothing but
+    /// the distance term (`d²/d_par`, 0.01 a step at 1 m) pays for closing the last metre,
+    /// and TD3's followers settle 0.7-1.4 m from their slots where the PD law holds 0.06 m.
+    /// Measured (seed 0, a quarter of the curriculum, `uav eval RUN --scenario S`): steady
+    /// error scenario 1 / 2 0.68 / 1.35 m flat, 0.59 / 4.45 m graded, 0.54 / 1.62 m graded
+    /// over a 2 m radius; a flat bonus within 0.2 m: 3.24 / 1.29 m. The bonus's shape is
+    /// not what holds the followers off their slots, so the default stays the thesis's.
+    pub graded_bonus: bool,
     /// The formation is reached when every follower is within this of its slot (m).
     /// Default 2.
     pub formed_radius_m: f64,
@@ -154,6 +164,7 @@ impl Default for FormationTaskConfig {
             bonus: 10.0,
             mu_effort: 0.0,
             match_radius_m: 1.0,
+            graded_bonus: false,
             formed_radius_m: 2.0,
             success_steady_m: 3.0,
         }

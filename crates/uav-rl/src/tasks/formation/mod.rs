@@ -347,7 +347,11 @@ impl Env for FormationEnv {
             let turn = wrap_pi(rel.heading_rad - prev.heading_rad).abs();
             let pitch_change = (rel.pitch_rad - prev.pitch_rad).abs();
             let mut r_p = if turn >= PI / 6.0 || pitch_change >= PI / 6.0 { -c.penalty } else { 0.0 };
-            let r_b = if d < c.match_radius_m { c.bonus } else { 0.0 };
+            let r_b = match (d < c.match_radius_m, c.graded_bonus) {
+                (false, _) => 0.0,
+                (true, false) => c.bonus,
+                (true, true) => c.bonus * (1.0 - d / c.match_radius_m),
+            };
             let strayed = d > c.max_distance_m;
             if strayed {
                 r_p -= c.penalty;

@@ -133,3 +133,34 @@ fn the_effort_term_prices_each_command_and_the_rate_is_measured() {
     let want = 2.0 * 0.5 * a.config.follower.max_accel_mps2 / a.config.decision_dt_s;
     assert!((rate - want).abs() < 1e-9, "{rate} vs {want}");
 }
+
+#[test]
+fn a_graded_bonus_pays_by_the_distance_inside_the_match_radius() {
+    let cfg = FormationTaskConfig { scenario: FormationScenario::Scenario1, episode_s: 40.0, ..Default::default() };
+    let graded = FormationTaskConfig { graded_bonus: true, ..cfg.clone() };
+    let (mut a, mut b) = (FormationEnv::new(cfg, 0).unwrap(), FormationEnv::new(graded, 0).unwrap());
+    let mut obs = vec![0.0f32; OBS_DIM * FOLLOWERS];
+    let mut action = vec![0.0f32; ACT_DIM * FOLLOWERS];
+    a.reset(Some(3), &ResetOptions::default(), &mut obs).unwrap();
+    b.reset(Some(3), &ResetOptions::default(), &mut obs).unwrap();
+    let names = info_names();
+    let err_at: Vec<usize> =
+        (1..=FOLLOWERS).map(|f| names.iter().position(|n| *n == format!("f{f}_err_m")).unwrap()).collect();
+    let (r, bonus) = (a.config.match_radius_m, a.config.bonus);
+    let (mut inside, mut outside) = (0, 0);
+    loop {
+        pd(&a, &mut action);
+        let (oa, _) = (a.step(&action, &mut obs), b.step(&action, &mut obs));
+        for (i, (ra, rb)) in a.agent_outcomes().iter().zip(b.agent_outcomes()).enumerate() {
+            let d = a.info()[err_at[i]].1;
+            // The same flight; only the bonus differs, by bonus * d / r inside the radius.
+            let want = if d < r { bonus * d / r } else { 0.0 };
+            assert!((ra.reward - rb.reward - want).abs() < 1e-9, "d {d}: {} vs {}", ra.reward, rb.reward);
+            if d < r { inside += 1 } else { outside += 1 }
+        }
+        if oa.done() {
+            break;
+        }
+    }
+    assert!(inside > 0 && outside > 0, "{inside} inside, {outside} outside");
+}
