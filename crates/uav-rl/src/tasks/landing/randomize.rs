@@ -90,11 +90,17 @@ impl RandomizeConfig {
         // The cascade commands the nominal vehicle's thrust for g + a_z; the weakest drawn
         // vehicle gets thrust_low / mass_high of it.
         let ratio = self.thrust_factor[0] / self.mass_factor[1];
-        if self.enabled && ratio * (gravity_m_s2 + max_accel_z_m_s2) <= gravity_m_s2 {
+        let least = gravity_m_s2 / (gravity_m_s2 + max_accel_z_m_s2);
+        if self.enabled && ratio <= least {
             return bad(
                 "thrust_factor",
-                format!("{:?} with mass_factor {:?}", self.thrust_factor, self.mass_factor),
-                "ranges whose weakest vehicle (thrust_factor low / mass_factor high) can hover on max_accel_z_m_s2",
+                format!(
+                    "{:?} with mass_factor {:?} (weakest vehicle {ratio:.3})",
+                    self.thrust_factor, self.mass_factor
+                ),
+                &format!(
+                    "ranges whose weakest vehicle, thrust_factor low / mass_factor high, exceeds {least:.3} (g / (g + max_accel_z_m_s2)), so that it can hover"
+                ),
             );
         }
         Ok(())
