@@ -29,8 +29,8 @@
 //!   within 3,000 steps whatever its learning rate (1e-3 to 1e-5): the fresh critics'
 //!   action gradients pointed out of the narrow band of good commands. TD3 from scratch
 //!   stays plain TD3.
-//! - Polishing updates the actor at `actor_lr` = 1e-4, a tenth of the thesis's 1e-3 (kept
-//!   for TD3 from scratch): fine-tuning a cloned actor, not learning one.
+//! - Polishing updates the actor at `actor_lr` = 3e-5, a thirtieth of the thesis's 1e-3
+//!   (kept for TD3 from scratch): fine-tuning a cloned actor, not learning one.
 //! - Transfer: actor, critics, targets and optimiser states are carried over, and so is
 //!   the polishing's replay buffer (`transfer_keep_buffer`; Algorithm 5 leaves what the
 //!   transfer learns from open, the thesis selected its successful trials): the "real"
@@ -117,10 +117,11 @@ pub struct TiltConfig {
     /// they keep them (92.0 and 95.7 %).
     pub transfer_keep_buffer: bool,
     /// The actor's learning rate while polishing (`td3.actor_lr` there; its optimiser, and
-    /// with it this rate, carries over to the transfer). Default 1e-4: at the thesis's 1e-3
-    /// polishing on randomised vehicles lost centre landings on the "real" model (seed 0,
-    /// shuttle: 73 of 100 against 89 at 1e-4; with the slower kv 3 expert every simulated
-    /// centre landing became a platform landing within 20,000 steps).
+    /// with it this rate, carries over to the transfer). Default 3e-5. At the thesis's
+    /// 1e-3 polishing on drawn vehicles lost centre landings (seeds 0-2, simulated shuttle
+    /// 65.0 ± 56.3 % against the clone's 98.7 %). At 1e-4 it kept them in simulation but
+    /// lost some on the "real" model on seeds it was not chosen on (seeds 3-7, shuttle:
+    /// the clone 92.5 and 93.0 %, polished 79.5 and 85.0 %); at 3e-5 89.7-92.7 %.
     pub actor_lr: f32,
     /// The transfer stage's training loop on the "real" system.
     pub transfer: TrainConfig,
@@ -137,7 +138,7 @@ impl Default for TiltConfig {
             warmup_updates: 5_000,
             bc_weight: 0.02,
             transfer_bc_weight: 0.02,
-            actor_lr: 1e-4,
+            actor_lr: 3e-5,
             transfer_keep_buffer: true,
             transfer: TrainConfig {
                 total_steps: 10_000_000,
