@@ -112,9 +112,10 @@ pub struct TiltConfig {
     /// Whether the transfer keeps the polishing's replay buffer (its simulated
     /// transitions, the transfer's own added to them) instead of starting from an empty
     /// one. Default true: from an empty buffer the 170 episodes' few thousand transitions
-    /// cost centre landings on the "real" model (seeds 0-2: polished 91.0 and 96.0 %,
-    /// transferred 88.0 and 87.7 %, shuttle and circle); on top of the simulated ones
-    /// they keep them (92.0 and 95.7 %).
+    /// cost centre landings on the "real" model (seeds 0-2, polishing at 1e-4: polished
+    /// 91.0 and 96.0 %, transferred 88.0 and 87.7 %, shuttle and circle); on top of the
+    /// simulated ones they keep them (92.0 and 95.7 %; at the default 3e-5, 93.0 and
+    /// 97.3 % against 87.7 and 89.7 % from an empty buffer).
     pub transfer_keep_buffer: bool,
     /// The actor's learning rate while polishing (`td3.actor_lr` there; its optimiser, and
     /// with it this rate, carries over to the transfer). Default 3e-5. At the thesis's
