@@ -244,7 +244,7 @@ pub fn reproduce(o: &Options) -> Result<Report> {
         let tilt = seed_dir(seed).join("tilt");
         let scratch = seed_dir(seed).join("td3-scratch");
         for dir in [&tilt, &scratch] {
-            for (stage, secs) in recorded_stage_wall_s(dir) {
+            for (stage, secs) in crate::train::tilt::StageTimes::read(dir).wall_s {
                 match stage_times.iter_mut().find(|(s, _)| *s == stage) {
                     Some((_, v)) => v.push(secs),
                     None => stage_times.push((stage, vec![secs])),
@@ -447,9 +447,4 @@ pub fn format_report(r: &Report) -> String {
         writeln!(s, "wrote {}", f.display()).ok();
     }
     s
-}
-
-/// The stage times (s) a TILT run recorded.
-fn recorded_stage_wall_s(dir: &Path) -> Vec<(String, f64)> {
-    crate::train::tilt::recorded_wall_s(dir).into_iter().filter_map(|(k, v)| v.as_f64().map(|x| (k, x))).collect()
 }

@@ -77,24 +77,27 @@ fn write_status(dir: &Path, status: &str, stage: Stage, stages: &[&str]) -> Resu
 /// the same seed do not share byte for byte.
 pub const TIMING_FILE: &str = "timing.json";
 
-fn write_timing(dir: &Path, wall_s: &serde_json::Map<String, serde_json::Value>) -> Result<()> {
-    let text = serde_json::to_vec_pretty(&serde_json::json!({ "wall_s": wall_s }))?;
-    uav_rl::policy::write_atomic(&dir.join(TIMING_FILE), &text)?;
-    Ok(())
+/// What `timing.json` holds.
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+pub struct StageTimes {
+    /// Seconds of training, by stage directory.
+    pub wall_s: std::collections::BTreeMap<String, f64>,
 }
 
-/// The stage times (s) recorded in `dir`'s `timing.json` (none when it has none).
-pub fn recorded_wall_s(dir: &Path) -> serde_json::Map<String, serde_json::Value> {
-    std::fs::read(dir.join(TIMING_FILE))
-        .ok()
-        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
-        .and_then(|v| v.get("wall_s").and_then(|w| w.as_object().cloned()))
-        .unwrap_or_default()
-}
+impl StageTimes {
+    /// The times recorded in `dir` (none when it has no readable `timing.json`).
+    pub fn read(dir: &Path) -> Self {
+        std::fs::read(dir.join(TIMING_FILE)).ok().and_then(|b| serde_json::from_slice(&b).ok()).unwrap_or_default()
+    }
 
-fn add_wall_s(times: &mut serde_json::Map<String, serde_json::Value>, stage: Stage, secs: f64) {
-    let before = times.get(stage.dir()).and_then(|v| v.as_f64()).unwrap_or(0.0);
-    times.insert(stage.dir().into(), (before + secs).into());
+    fn write(&self, dir: &Path) -> Result<()> {
+        uav_rl::policy::write_atomic(&dir.join(TIMING_FILE), &serde_json::to_vec_pretty(self)?)?;
+        Ok(())
+    }
+
+    fn add(&mut self, stage: Stage, secs: f64) {
+        *self.wall_s.entry(stage.dir().into()).or_insert(0.0) += secs;
+    }
 }
 
 fn stages<T: Task>(dir: &Path, config: &RunConfig, control: &Control) -> Result<TrainSummary> {
@@ -103,7 +106,7 @@ fn stages<T: Task>(dir: &Path, config: &RunConfig, control: &Control) -> Result<
     let stages = plan.stages();
     let names: Vec<&str> = stages.iter().map(|s| s.dir()).collect();
     let (mut steps, mut last_eval, mut parts) = (0, None, Vec::new());
-    let mut times = recorded_wall_s(dir);
+    let mut times = StageTimes::read(dir);
     for (i, &stage) in stages.iter().enumerate() {
         let sdir = dir.join(stage.dir());
         let scfg = stage_config::<T>(config, stage)?;
@@ -114,15 +117,15 @@ fn stages<T: Task>(dir: &Path, config: &RunConfig, control: &Control) -> Result<
         }
         control.progress.note(&format!("{}: stage {} of {}: {}", T::NAME, i + 1, stages.len(), stage.dir()));
         if stage == Stage::Clone || !rundir::is_resumable_with(&sdir, &text) {
-            times.remove(stage.dir());
+            times.wall_s.remove(stage.dir());
         }
         let summary = if stage == Stage::Clone {
             let t = Instant::now();
             rundir::prepare(&sdir, true)?;
             crate::error::write(&sdir.join("config.toml"), &text)?;
             clone_stage::<T>(&sdir, &scfg, &plan)?;
-            add_wall_s(&mut times, stage, t.elapsed().as_secs_f64());
-            write_timing(dir, &times)?;
+            times.add(stage, t.elapsed().as_secs_f64());
+            times.write(dir)?;
             None
         } else if rundir::is_resumable_with(&sdir, &text) {
             Some(single::resume(&sdir, control)?)
@@ -141,8 +144,8 @@ fn stages<T: Task>(dir: &Path, config: &RunConfig, control: &Control) -> Result<
             steps += s.steps;
             last_eval = s.final_mean_return.or(last_eval);
             let complete = s.complete;
-            add_wall_s(&mut times, stage, s.wall_s);
-            write_timing(dir, &times)?;
+            times.add(stage, s.wall_s);
+            times.write(dir)?;
             parts.push((stage.dir().to_string(), s));
             if !complete {
                 write_status(dir, "interrupted", stage, &names)?;

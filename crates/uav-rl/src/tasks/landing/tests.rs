@@ -106,21 +106,24 @@ fn same_seed_same_bits_and_checkpoints_replay_the_episode() {
         for k in 0..40 {
             a.step(&[0.3 * (k as f32 * 0.1).sin(), -0.2, -0.1], &mut obs);
         }
-        let bytes = postcard::to_allocvec(&a).unwrap();
-        let mut b: Landing = postcard::from_bytes(&bytes).unwrap();
-        assert_eq!(a.state(), b.state());
-        let (mut o1, mut o2) = ([0.0f32; 9], [0.0f32; 9]);
-        for _ in 0..30 {
-            let r1 = a.step(&[0.1, 0.2, -0.3], &mut o1);
-            let r2 = b.step(&[0.1, 0.2, -0.3], &mut o2);
-            assert_eq!(r1.reward.to_bits(), r2.reward.to_bits());
-            assert_eq!(o1, o2);
-        }
-        // The next episode draws the same start too.
-        a.reset(None, &ResetOptions::default(), &mut o1).unwrap();
-        b.reset(None, &ResetOptions::default(), &mut o2).unwrap();
+        assert_checkpoint_replays(&mut a, 30, [0.1, 0.2, -0.3]);
+    }
+}
+
+/// A checkpoint of `a` mid-episode continues it bit for bit for `steps` steps of `action`,
+/// and draws the same next episode.
+fn assert_checkpoint_replays(a: &mut Landing, steps: usize, action: [f32; 3]) {
+    let mut b: Landing = postcard::from_bytes(&postcard::to_allocvec(&*a).unwrap()).unwrap();
+    assert_eq!(a.state(), b.state());
+    let (mut o1, mut o2) = ([0.0f32; 9], [0.0f32; 9]);
+    for _ in 0..steps {
+        let (r1, r2) = (a.step(&action, &mut o1), b.step(&action, &mut o2));
+        assert_eq!(r1.reward.to_bits(), r2.reward.to_bits());
         assert_eq!(o1, o2);
     }
+    a.reset(None, &ResetOptions::default(), &mut o1).unwrap();
+    b.reset(None, &ResetOptions::default(), &mut o2).unwrap();
+    assert_eq!(o1, o2);
 }
 
 #[test]
@@ -231,16 +234,7 @@ fn randomised_vehicles_start_where_nominal_ones_do_and_differ_between_episodes()
         b.step(&[0.1, -0.2, 0.3], &mut o2);
     }
     assert_eq!(o1, o2);
-    let mut c: Landing = postcard::from_bytes(&postcard::to_allocvec(&a).unwrap()).unwrap();
-    assert_eq!(a.state(), c.state());
-    for _ in 0..12 {
-        let (r1, r2) = (a.step(&[0.2, 0.1, -0.4], &mut o1), c.step(&[0.2, 0.1, -0.4], &mut o2));
-        assert_eq!(r1.reward.to_bits(), r2.reward.to_bits());
-        assert_eq!(o1, o2);
-    }
-    a.reset(None, &ResetOptions::default(), &mut o1).unwrap();
-    c.reset(None, &ResetOptions::default(), &mut o2).unwrap();
-    assert_eq!(o1, o2);
+    assert_checkpoint_replays(&mut a, 12, [0.2, 0.1, -0.4]);
 }
 
 #[test]
