@@ -131,8 +131,7 @@ impl CellStats {
         let first = rows.first()?;
         let pct = |f: &dyn Fn(&LandingEval) -> u32| -> (f64, f64) {
             let v: Vec<f64> = rows.iter().map(|r| 100.0 * f64::from(f(r)) / f64::from(r.trials.max(1))).collect();
-            let (m, sd) = crate::stats::mean_sd(&v);
-            (m, if sd.is_finite() { sd } else { 0.0 })
+            mean_spread(&v)
         };
         Some(Self {
             controller: first.controller.clone(),
@@ -239,16 +238,13 @@ pub fn reproduce(o: &Options) -> Result<Report> {
         .collect();
     let eval_seed = 2_000_000_000;
     let mut rows = Vec::new();
-    let mut stage_times: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut stage_times: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
     for &seed in &seeds {
         let tilt = seed_dir(seed).join("tilt");
         let scratch = seed_dir(seed).join("td3-scratch");
         for dir in [&tilt, &scratch] {
             for (stage, secs) in crate::train::tilt::StageTimes::read(dir).wall_s {
-                match stage_times.iter_mut().find(|(s, _)| *s == stage) {
-                    Some((_, v)) => v.push(secs),
-                    None => stage_times.push((stage, vec![secs])),
-                }
+                stage_times.entry(stage).or_default().push(secs);
             }
         }
         for model in ["sim", "real"] {
@@ -276,13 +272,7 @@ pub fn reproduce(o: &Options) -> Result<Report> {
             }
         }
     }
-    let stage_wall_s = stage_times
-        .into_iter()
-        .map(|(s, v)| {
-            let (m, sd) = crate::stats::mean_sd(&v);
-            (s, (m, if sd.is_finite() { sd } else { 0.0 }))
-        })
-        .collect();
+    let stage_wall_s = stage_times.into_iter().map(|(s, v)| (s, mean_spread(&v))).collect();
     let mut cells = Vec::new();
     for r in rows.iter().filter(|r| r.seed == seeds[0]) {
         let same: Vec<&LandingEval> = rows
@@ -447,4 +437,10 @@ pub fn format_report(r: &Report) -> String {
         writeln!(s, "wrote {}", f.display()).ok();
     }
     s
+}
+
+/// Mean and sample standard deviation, the deviation 0 for a single value.
+fn mean_spread(v: &[f64]) -> (f64, f64) {
+    let (m, sd) = crate::stats::mean_sd(v);
+    (m, if sd.is_finite() { sd } else { 0.0 })
 }
