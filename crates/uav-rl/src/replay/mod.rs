@@ -21,6 +21,10 @@ pub use uniform::{Batch, ReplayBuffer};
 pub(crate) struct Scratch {
     /// Slots being gathered.
     pub(crate) indices: Vec<usize>,
+    /// Priority masses being searched for.
+    pub(crate) masses: Vec<f64>,
+    /// Tree nodes being recomputed.
+    pub(crate) nodes: Vec<usize>,
     /// Rows gathered from a second buffer before they are appended to the caller's batch.
     pub(crate) batch: Batch,
 }

@@ -220,9 +220,11 @@ impl PrioritizedReplay {
         assert!(!self.is_empty(), "cannot sample from an empty prioritized replay buffer");
         let total = self.tree.total();
         let segment = total / n as f64;
+        let masses = &mut self.scratch.masses;
+        masses.clear();
+        masses.extend((0..n).map(|k| (k as f64 + rng.random::<f64>()) * segment));
         let idx = &mut self.scratch.indices;
-        idx.clear();
-        idx.extend((0..n).map(|k| self.tree.find_prefix((k as f64 + rng.random::<f64>()) * segment)));
+        self.tree.find_prefixes(masses, idx);
         self.buffer.gather(idx, batch);
         match self.config.variant {
             PriorityVariant::Standard => {
@@ -243,13 +245,19 @@ impl PrioritizedReplay {
     /// it is corrected the next time it is drawn.
     pub fn update_priorities(&mut self, indices: &[usize], td_abs: &[f32]) {
         assert_eq!(indices.len(), td_abs.len(), "one TD error per index");
+        let set = &mut self.scratch.indices;
+        set.clear();
+        // The leaves first, in order (a slot sampled twice ends with its later priority),
+        // then their ancestors together: the same tree as one update after another.
         for (&i, &td) in indices.iter().zip(td_abs) {
             if self.tree.get(i) == 0.0 {
                 continue;
             }
             let p = self.config.priority(td);
-            self.tree.update(i, p);
+            self.tree.set_leaf(i, p);
+            set.push(i);
             self.max_priority = self.max_priority.max(p);
         }
+        self.tree.propagate(set, &mut self.scratch.nodes);
     }
 }

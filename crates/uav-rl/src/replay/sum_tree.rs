@@ -61,6 +61,43 @@ impl SumTree {
         }
     }
 
+    /// Sets leaf `i` to priority `p` (as [`SumTree::update`]) without recomputing its
+    /// ancestors: the tree is inconsistent until [`SumTree::propagate`] is given `i`.
+    pub fn set_leaf(&mut self, i: usize, p: f64) {
+        assert!(i < self.len, "leaf {i} out of range for a sum tree of {} leaves", self.len);
+        assert!((0.0..EMPTY_MIN).contains(&p), "a priority must be finite and >= 0, got {p}");
+        let k = self.width + i;
+        self.sum[k] = p;
+        self.min[k] = if p > 0.0 { p } else { EMPTY_MIN };
+    }
+
+    /// Recomputes the ancestors of the leaves `leaves` set by [`SumTree::set_leaf`], a level
+    /// at a time for all of them. `scratch` is working memory.
+    ///
+    /// The tree afterwards is the one [`SumTree::update`] of each leaf in turn gives, bit for
+    /// bit: a parent is a pure function of its two children, and every level is done after
+    /// the one below it. A batch's leaves lie far apart in a large tree, so each level's
+    /// reads miss the cache; taking them level by level lets those misses overlap instead of
+    /// queueing one path behind the other.
+    pub fn propagate(&mut self, leaves: &[usize], scratch: &mut Vec<usize>) {
+        scratch.clear();
+        scratch.extend(leaves.iter().map(|&i| {
+            assert!(i < self.len, "leaf {i} out of range for a sum tree of {} leaves", self.len);
+            self.width + i
+        }));
+        // Every leaf sits at the same depth, so all the paths reach the root together.
+        let mut level = self.width;
+        while level > 1 {
+            level /= 2;
+            for k in scratch.iter_mut() {
+                *k /= 2;
+                let c = 2 * *k;
+                self.sum[*k] = self.sum[c] + self.sum[c + 1];
+                self.min[*k] = self.min[c].min(self.min[c + 1]);
+            }
+        }
+    }
+
     /// The priority of leaf `i`.
     pub fn get(&self, i: usize) -> f64 {
         assert!(i < self.len, "leaf {i} out of range for a sum tree of {} leaves", self.len);
@@ -101,6 +138,34 @@ impl SumTree {
         }
         k - self.width
     }
+
+    /// [`SumTree::find_prefix`] of each of `masses`, in order, into `out` (cleared first).
+    ///
+    /// The searches step down the tree together, a level at a time, so that their reads,
+    /// which miss the cache in a large tree, overlap; each search makes the same comparisons
+    /// and subtractions as [`SumTree::find_prefix`] and finds the same leaf. `masses` is
+    /// used as working memory.
+    pub fn find_prefixes(&self, masses: &mut [f64], out: &mut Vec<usize>) {
+        assert!(self.total() > 0.0, "cannot search a sum tree whose priorities are all zero");
+        assert!(masses.iter().all(|m| !m.is_nan()), "the masses searched for must be numbers");
+        out.clear();
+        out.resize(masses.len(), 1);
+        masses.iter_mut().for_each(|m| *m = m.max(0.0));
+        let mut level = 1;
+        while level < self.width {
+            for (k, mass) in out.iter_mut().zip(masses.iter_mut()) {
+                let (left, right) = (self.sum[2 * *k], self.sum[2 * *k + 1]);
+                if left > 0.0 && (*mass < left || right <= 0.0) {
+                    *k *= 2;
+                } else {
+                    *mass -= left;
+                    *k = 2 * *k + 1;
+                }
+            }
+            level *= 2;
+        }
+        out.iter_mut().for_each(|k| *k -= self.width);
+    }
 }
 
 #[cfg(test)]
@@ -139,6 +204,48 @@ mod tests {
         assert_eq!(t.find_prefix(6.0), 4);
         assert_eq!(t.find_prefix(1e300), 4);
         assert_eq!(t.find_prefix(f64::INFINITY), 4);
+    }
+
+    #[test]
+    fn batched_search_and_propagation_match_one_at_a_time() {
+        let mut rng = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for len in [1, 2, 5, 64, 1000, 4097] {
+            let (mut one, mut many) = (SumTree::new(len), SumTree::new(len));
+            let mut scratch = Vec::new();
+            for round in 0..20 {
+                // A batch with repeats and zeros, as sampled slots and retired ones give.
+                let leaves: Vec<(usize, f64)> = (0..64)
+                    .map(|j| {
+                        let i = ((next() * len as f64) as usize).min(len - 1);
+                        let p = if (j + round) % 7 == 0 { 0.0 } else { next() * 10.0 };
+                        (i, p)
+                    })
+                    .collect();
+                for &(i, p) in &leaves {
+                    one.update(i, p);
+                    many.set_leaf(i, p);
+                }
+                let idx: Vec<usize> = leaves.iter().map(|l| l.0).collect();
+                many.propagate(&idx, &mut scratch);
+                assert_eq!(one, many, "len {len}, round {round}");
+                if one.total() > 0.0 {
+                    let t = one.total();
+                    let mut masses: Vec<f64> = (0..64).map(|_| (next() * 1.2 - 0.1) * t).collect();
+                    masses.push(t);
+                    masses.push(f64::INFINITY);
+                    let expected: Vec<usize> = masses.iter().map(|&m| one.find_prefix(m)).collect();
+                    let mut found = Vec::new();
+                    many.find_prefixes(&mut masses, &mut found);
+                    assert_eq!(found, expected, "len {len}, round {round}");
+                }
+            }
+        }
     }
 
     #[test]
