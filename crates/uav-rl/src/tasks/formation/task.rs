@@ -29,18 +29,26 @@ impl Task for FormationTask {
     /// Section 4.2.4's settings: TD3 (Algorithm 4) with lr 1e-3, gamma 0.98, tau 0.003,
     /// three hidden layers of 32, policy delay 2; the prioritized dynamic-capacity buffer
     /// (4.48-4.55); the curriculum of 3 x 2,000 episodes. Not given by the thesis: Gaussian
-    /// exploration sigma 0.1 (TD3's usual); four updates a step on batches of 64, one update
-    /// per stored transition (a step stores one per follower; with section 4.1's batch of 20
-    /// and one update a step, 1,000 episodes of case 1 ended at 1% success against 14% with
-    /// these); 1,000 random steps; a uniform or prioritized buffer of 100,000 transitions
-    /// (the DCRB's initial capacity).
+    /// exploration sigma 0.1 (TD3's usual); two updates a step on batches of 64, one update
+    /// per two stored transitions (a step stores one per follower); 1,000 random steps; a
+    /// uniform or prioritized buffer of 100,000 transitions (the DCRB's initial capacity).
+    ///
+    /// The updates a step are what a formation training's time goes to. With section 4.1's
+    /// batch of 20 and one update a step, 1,000 episodes of case 1 ended at 1% success
+    /// against 14% with four updates on batches of 64 (the earlier default). Two updates
+    /// train the curriculum in about half the time and held the slots as closely: a quarter
+    /// of the curriculum (3 x 300 episodes), seeds 0, 1, 2, steady error scenario 1 / 2
+    /// 0.72 / 0.99 m against 0.81 / 1.29 m with four (`--set train.gradient_steps=4`).
+    /// Fewer, larger updates were no faster (the kernels are arithmetic-bound at this size)
+    /// and held them worse (seed 0, the same budget: two of 128 rows 0.95 / 1.03 m, one of
+    /// 256 2.49 / 1.65 m).
     fn preset(algo: &str, _preset: &str) -> Setup<FormationTaskConfig> {
         let train = TrainConfig {
             total_steps: 100_000_000,
             max_episodes: 6_000,
             learning_starts: 1_000,
             batch_size: 64,
-            gradient_steps: 4,
+            gradient_steps: 2,
             buffer_size: 100_000,
             memory: MemoryConfig::by_name("per-dcrb").expect("a known kind"),
             noise: NoiseConfig::Gaussian { sigma: 0.1 },
