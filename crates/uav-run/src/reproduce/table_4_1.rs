@@ -18,6 +18,7 @@ use crate::eval::{Baselines, EvalOptions};
 use crate::grid::{self, Job};
 use crate::plot::{self, Panel, Series};
 use crate::rundir;
+use crate::stats;
 
 /// `uav reproduce table-4.1`.
 pub const FIGURE: Figure = Figure {
@@ -343,6 +344,68 @@ fn write_files(out: &Path, runs: &[RunFigures]) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// Per variant, the total success at every 200 episodes of each case and the steady error of
+/// each scenario as mean ± the half-width of a 95 % interval over the seeds, and the first
+/// variant minus each other one with Welch's interval, marked `*` where it excludes 0.
+fn significance(r: &Report, variants: &[(String, String)]) -> String {
+    let mut s = String::new();
+    let Some(first) = variants.first() else { return s };
+    let runs = |key: &(String, String)| -> Vec<&RunFigures> {
+        r.runs.iter().filter(|y| (y.algo.clone(), y.buffer.clone()) == *key).collect()
+    };
+    let base = runs(first);
+    if base.len() < 2 {
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "\nMean ± 95 % interval over the seeds; in brackets {} + {} minus the variant, with Welch's 95 % interval (* excludes 0):",
+        first.0, first.1
+    );
+    // Success in percent to one decimal, errors in metres to two.
+    let cell = |v: &[f64], scale: f64| {
+        let (m, h) = stats::mean_ci95(v);
+        let d = if scale > 1.0 { 1 } else { 2 };
+        format!("{:.d$} ± {:.d$}", scale * m, scale * h)
+    };
+    let diff = |a: &[f64], b: &[f64], scale: f64| {
+        let (m, h) = stats::diff_ci95(a, b);
+        let mark = if m.abs() > h { "*" } else { "" };
+        let d = if scale > 1.0 { 1 } else { 2 };
+        format!("{:+.d$} ± {:.d$}{mark}", scale * m, scale * h)
+    };
+    type Get = Box<dyn Fn(&RunFigures) -> Option<f64>>;
+    let mut rows: Vec<(String, Get, f64)> = Vec::new();
+    for case in 0..r.cases as usize {
+        let n = base.iter().map(|x| x.table.get(case).map_or(0, Vec::len)).min().unwrap_or(0);
+        for k in 0..n {
+            rows.push((
+                format!("case {} total success at {} (%)", case + 1, 200 * (k + 1)),
+                Box::new(move |x: &RunFigures| x.table.get(case).and_then(|t| t.get(k)).map(|t| t.0)),
+                100.0,
+            ));
+        }
+    }
+    let steady = |f: &ScenarioFigures| {
+        let v: Vec<f64> = f.steady_error_m.iter().copied().filter(|e| e.is_finite()).collect();
+        (!v.is_empty()).then(|| mean(v.iter().copied()))
+    };
+    rows.push(("scenario 1 steady error (m)".into(), Box::new(move |x: &RunFigures| steady(&x.scenario_1)), 1.0));
+    rows.push(("scenario 2 steady error (m)".into(), Box::new(move |x: &RunFigures| steady(&x.scenario_2)), 1.0));
+    for (label, get, scale) in &rows {
+        let a: Vec<f64> = base.iter().filter_map(|x| get(x)).collect();
+        let mut line = format!("  {label:<40} {}: {}", first.1, cell(&a, *scale));
+        for key in &variants[1..] {
+            let b: Vec<f64> = runs(key).iter().filter_map(|x| get(x)).collect();
+            if b.len() >= 2 && a.len() >= 2 {
+                let _ = write!(line, "; {}: {} ({})", key.1, cell(&b, *scale), diff(&a, &b, *scale));
+            }
+        }
+        let _ = writeln!(s, "{line}");
+    }
+    s
+}
+
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
     s / n.max(1) as f64
@@ -464,6 +527,7 @@ pub fn format_report(r: &Report) -> String {
         );
     }
     let _ = writeln!(s, "(* some seeds never formed: the mean is over those that did)");
+    s.push_str(&significance(r, &seen));
     let _ = writeln!(
         s,
         "\nSteady-state error per follower (m) and the command's rate |da/dt| (m/s³), first seed of each variant:"
@@ -515,6 +579,54 @@ mod tests {
         assert_eq!(t, vec![(0.0, 0.0), (0.5, 1.0)]);
         assert_eq!(case_table(&s, 400, 1), vec![(1.0, 1.0), (1.0, 1.0)]);
         assert!(case_table(&s, 400, 2).is_empty());
+    }
+
+    #[test]
+    fn significance_marks_only_differences_whose_interval_excludes_zero() {
+        let run = |buffer: &str, seed: u64, success: f64, steady: f64| RunFigures {
+            algo: "td3".into(),
+            buffer: buffer.into(),
+            seed,
+            run_dir: PathBuf::new(),
+            table: vec![vec![(success, success)]],
+            wall_s: 0.0,
+            steps: 0,
+            scenario_1: ScenarioFigures {
+                time_to_formation_s: 1.0,
+                steady_error_m: [steady; 4],
+                mean_accel_mps2: 1.0,
+                mean_accel_rate_mps3: 1.0,
+                success: true,
+            },
+            scenario_2: ScenarioFigures {
+                time_to_formation_s: 1.0,
+                steady_error_m: [1.0; 4],
+                mean_accel_mps2: 1.0,
+                mean_accel_rate_mps3: 1.0,
+                success: true,
+            },
+            success: Vec::new(),
+        };
+        let mut runs = Vec::new();
+        for seed in 0..5 {
+            let jitter = 0.01 * seed as f64;
+            // Success far apart between the variants, steady error the same but for noise.
+            runs.push(run("per-dcrb", seed, 0.9 + jitter, 1.0 + jitter));
+            runs.push(run("uniform", seed, 0.2 + jitter, 1.0 + jitter));
+        }
+        let r = Report { runs, baseline: None, episodes_per_case: 200, cases: 1, files: Vec::new() };
+        let variants = vec![("td3".to_string(), "per-dcrb".to_string()), ("td3".to_string(), "uniform".to_string())];
+        let text = significance(&r, &variants);
+        let line = |what: &str| text.lines().find(|l| l.contains(what)).unwrap_or_default().to_string();
+        let success = line("case 1 total success at 200");
+        assert!(success.contains("per-dcrb: 92.0 ± 2.0") && success.contains("(+70.0 ± "), "{text}");
+        assert!(success.ends_with("*)"), "{text}");
+        let steady = line("scenario 1 steady error");
+        assert!(steady.contains("per-dcrb: 1.02 ± 0.02") && steady.contains("(+0.00 ± "), "{text}");
+        assert!(!steady.contains('*'), "{text}");
+        // One seed per variant: no interval to give.
+        let r1 = Report { runs: r.runs[..2].to_vec(), ..r };
+        assert!(significance(&r1, &variants).is_empty());
     }
 
     #[test]
