@@ -38,7 +38,9 @@ impl Task for FormationTask {
     /// against 14% with four updates on batches of 64 (the earlier default). Two updates
     /// train the curriculum in about half the time and held the slots as closely: a quarter
     /// of the curriculum (3 x 300 episodes), seeds 0, 1, 2, steady error scenario 1 / 2
-    /// 0.72 / 0.99 m against 0.81 / 1.29 m with four (`--set train.gradient_steps=4`).
+    /// 0.72 / 0.99 m against 0.81 / 1.29 m with four (`--set train.gradient_steps=4`). At
+    /// the full curriculum the final policies spread more than the settings differ (seeds
+    /// 0 and 1: two 1.27 / 2.72 and 0.85 / 1.19 m, four 0.65 / 0.81 and 2.03 / 4.13 m).
     /// Fewer, larger updates were no faster (the kernels are arithmetic-bound at this size)
     /// and held them worse (seed 0, the same budget: two of 128 rows 0.95 / 1.03 m, one of
     /// 256 2.49 / 1.65 m).
