@@ -49,15 +49,31 @@ impl SumTree {
 
     /// Sets leaf `i` to priority `p` (finite, `>= 0`; zero removes the leaf from sampling).
     pub fn update(&mut self, i: usize, p: f64) {
-        assert!(i < self.len, "leaf {i} out of range for a sum tree of {} leaves", self.len);
-        assert!((0.0..EMPTY_MIN).contains(&p), "a priority must be finite and >= 0, got {p}");
+        self.set_leaf(i, p);
         let mut k = self.width + i;
-        self.sum[k] = p;
-        self.min[k] = if p > 0.0 { p } else { EMPTY_MIN };
         while k > 1 {
             k /= 2;
-            self.sum[k] = self.sum[2 * k] + self.sum[2 * k + 1];
-            self.min[k] = self.min[2 * k].min(self.min[2 * k + 1]);
+            self.refresh(k);
+        }
+    }
+
+    /// Recomputes node `k` from its two children.
+    #[inline]
+    fn refresh(&mut self, k: usize) {
+        self.sum[k] = self.sum[2 * k] + self.sum[2 * k + 1];
+        self.min[k] = self.min[2 * k].min(self.min[2 * k + 1]);
+    }
+
+    /// One level of a prefix search: from node `k`, the child whose interval holds `mass`
+    /// (taking the left child's sum off `mass` when it steps right).
+    #[inline]
+    fn descend(&self, k: usize, mass: &mut f64) -> usize {
+        let (left, right) = (self.sum[2 * k], self.sum[2 * k + 1]);
+        if left > 0.0 && (*mass < left || right <= 0.0) {
+            2 * k
+        } else {
+            *mass -= left;
+            2 * k + 1
         }
     }
 
@@ -91,9 +107,7 @@ impl SumTree {
             level /= 2;
             for k in scratch.iter_mut() {
                 *k /= 2;
-                let c = 2 * *k;
-                self.sum[*k] = self.sum[c] + self.sum[c + 1];
-                self.min[*k] = self.min[c].min(self.min[c + 1]);
+                self.refresh(*k);
             }
         }
     }
@@ -128,13 +142,7 @@ impl SumTree {
         let mut mass = mass.max(0.0);
         let mut k = 1;
         while k < self.width {
-            let (left, right) = (self.sum[2 * k], self.sum[2 * k + 1]);
-            if left > 0.0 && (mass < left || right <= 0.0) {
-                k *= 2;
-            } else {
-                mass -= left;
-                k = 2 * k + 1;
-            }
+            k = self.descend(k, &mut mass);
         }
         k - self.width
     }
@@ -142,8 +150,8 @@ impl SumTree {
     /// [`SumTree::find_prefix`] of each of `masses`, in order, into `out` (cleared first).
     ///
     /// The searches step down the tree together, a level at a time, so that their reads,
-    /// which miss the cache in a large tree, overlap; each search makes the same comparisons
-    /// and subtractions as [`SumTree::find_prefix`] and finds the same leaf. `masses` is
+    /// which miss the cache in a large tree, overlap; each search takes the same steps as
+    /// [`SumTree::find_prefix`] and finds the same leaf. `masses` is
     /// used as working memory.
     pub fn find_prefixes(&self, masses: &mut [f64], out: &mut Vec<usize>) {
         assert!(self.total() > 0.0, "cannot search a sum tree whose priorities are all zero");
@@ -154,13 +162,7 @@ impl SumTree {
         let mut level = 1;
         while level < self.width {
             for (k, mass) in out.iter_mut().zip(masses.iter_mut()) {
-                let (left, right) = (self.sum[2 * *k], self.sum[2 * *k + 1]);
-                if left > 0.0 && (*mass < left || right <= 0.0) {
-                    *k *= 2;
-                } else {
-                    *mass -= left;
-                    *k = 2 * *k + 1;
-                }
+                *k = self.descend(*k, mass);
             }
             level *= 2;
         }
