@@ -122,6 +122,16 @@ pub struct FormationTaskConfig {
     pub mu_effort: f64,
     /// "Matches the desired position" (bonus and `B_flag`): closer than this (m). Default 1.
     pub match_radius_m: f64,
+    /// `B_flag` (the observation's last value) is 1 closer than this to the slot (m).
+    /// Default unset: `match_radius_m`, the thesis's one notion of "matches the desired
+    /// position" for both the bonus and the flag. Set to 0 the flag is always 0. Why it can
+    /// be set apart: TD3's followers settle on the bonus's edge (scenario 2: all four
+    /// 0.73-1.20 m from their slots after 11 s), where the flag's jump is twenty times the
+    /// offset's own change (1 m over `distance_scale_m`). Measured (seeds 0-2, a quarter of the
+    /// curriculum, `uav eval RUN --scenario S --episodes 1`, mean steady error scenario 1 /
+    /// 2): unset 0.72 / 0.99 m, no flag (0) 1.20 / 1.92 m, a flag within 0.2 m 1.09 /
+    /// 2.38 m. The flag helps; the default stays the thesis's.
+    pub flag_radius_m: Option<f64>,
     /// The bonus falls linearly from its full value at the slot to 0 at `match_radius_m`
     /// instead of being paid in full anywhere inside it (eq. 4.46's flat bonus, the
     /// default false). Not in the thesis. Why it was tried: with the flat bonus nothing but
@@ -164,6 +174,7 @@ impl Default for FormationTaskConfig {
             bonus: 10.0,
             mu_effort: 0.0,
             match_radius_m: 1.0,
+            flag_radius_m: None,
             graded_bonus: false,
             formed_radius_m: 2.0,
             success_steady_m: 3.0,
@@ -214,6 +225,11 @@ impl FormationTaskConfig {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(key, v.to_string(), "a finite number >= 0");
             }
+        }
+        if let Some(r) = self.flag_radius_m
+            && !(r.is_finite() && r >= 0.0)
+        {
+            return bad("flag_radius_m", r.to_string(), "a finite number >= 0 (0: the flag is always 0)");
         }
         let reach = self.formation.offsets_m.iter().map(|o| Vector3::from(*o).norm()).fold(0.0, f64::max);
         if self.initial_offset_m * 3f64.sqrt() >= self.max_distance_m {

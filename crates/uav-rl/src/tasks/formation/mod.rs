@@ -11,7 +11,7 @@
 //!   `distance_scale_m`), the relative velocity (slot minus follower, same frame, over
 //!   `speed_scale_mps`), the slot's acceleration (same frame, over the 4 m/s² action bound),
 //!   the yaw and pitch relative to the leader's (over π and π/2), and `B_flag` (1 within
-//!   `match_radius_m`).
+//!   `flag_radius_m`, by default `match_radius_m`).
 //! - **Action** (4.38): `[a_xB, a_yB, a_zB]` in `[-1, 1]`, times 4 m/s² (Figs. 4.16, 4.21).
 //! - **Reward** (4.41-4.47) per follower, summed over the four for the joint reward.
 //!
@@ -189,7 +189,7 @@ impl FormationEnv {
             }
             o[9] = (wrap_pi(x[4] - lp.heading()) / PI) as f32;
             o[10] = ((x[5] - lp.pitch()) / (0.5 * PI)).clamp(-1.0, 1.0) as f32;
-            o[11] = if rel.distance_m < c.match_radius_m { 1.0 } else { 0.0 };
+            o[11] = if rel.distance_m < c.flag_radius_m.unwrap_or(c.match_radius_m) { 1.0 } else { 0.0 };
         }
     }
 

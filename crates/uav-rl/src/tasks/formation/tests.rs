@@ -164,3 +164,45 @@ fn a_graded_bonus_pays_by_the_distance_inside_the_match_radius() {
     }
     assert!(inside > 0 && outside > 0, "{inside} inside, {outside} outside");
 }
+
+#[test]
+fn the_flag_follows_its_own_radius_and_leaves_the_reward_alone() {
+    let cfg = FormationTaskConfig { scenario: FormationScenario::Scenario1, ..Default::default() };
+    let flagless = FormationTaskConfig { flag_radius_m: Some(0.0), ..cfg.clone() };
+    let narrow = FormationTaskConfig { flag_radius_m: Some(0.2), ..cfg.clone() };
+    let mut envs = [cfg, flagless, narrow].map(|c| FormationEnv::new(c, 0).unwrap());
+    let mut obs = [0, 1, 2].map(|_| vec![0.0f32; OBS_DIM * FOLLOWERS]);
+    let mut action = vec![0.0f32; ACT_DIM * FOLLOWERS];
+    for (e, o) in envs.iter_mut().zip(&mut obs) {
+        e.reset(Some(1), &ResetOptions::default(), o).unwrap();
+    }
+    let names = info_names();
+    let err_at: Vec<usize> =
+        (1..=FOLLOWERS).map(|f| names.iter().position(|n| *n == format!("f{f}_err_m")).unwrap()).collect();
+    let (mut wide_only, mut both) = (0, 0);
+    loop {
+        pd(&envs[0], &mut action);
+        let outs: Vec<StepOutcome> = envs.iter_mut().zip(&mut obs).map(|(e, o)| e.step(&action, o)).collect();
+        for i in 0..FOLLOWERS {
+            let d = envs[0].info()[err_at[i]].1;
+            let flag = |o: &[f32]| o[i * OBS_DIM + 11];
+            assert_eq!(flag(&obs[0]), if d < 1.0 { 1.0 } else { 0.0 }, "d {d}");
+            assert_eq!(flag(&obs[1]), 0.0);
+            assert_eq!(flag(&obs[2]), if d < 0.2 { 1.0 } else { 0.0 }, "d {d}");
+            // Everything else in the observation and the reward is the same.
+            for k in (0..OBS_DIM * FOLLOWERS).filter(|k| k % OBS_DIM != 11) {
+                assert_eq!(obs[0][k], obs[1][k]);
+                assert_eq!(obs[0][k], obs[2][k]);
+            }
+            wide_only += usize::from((0.2..1.0).contains(&d));
+            both += usize::from(d < 0.2);
+        }
+        assert!(outs.iter().all(|o| o.reward == outs[0].reward));
+        if outs[0].done() {
+            break;
+        }
+    }
+    assert!(wide_only > 0 && both > 0, "{wide_only} between 0.2 and 1 m, {both} within 0.2 m");
+    let bad = FormationTaskConfig { flag_radius_m: Some(-1.0), ..Default::default() };
+    assert!(format!("{}", FormationEnv::new(bad, 0).unwrap_err()).contains("flag_radius_m"));
+}
