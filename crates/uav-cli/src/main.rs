@@ -98,6 +98,10 @@ fn report(result: Result<()>) -> ExitCode {
 fn exit(result: Result<ExitCode>) -> ExitCode {
     match result {
         Ok(code) => code,
+        Err(e) if e.is_interrupted() => {
+            eprintln!("{e}");
+            ExitCode::from(signals::INTERRUPTED)
+        }
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(if e.is_usage() { 2 } else { 1 })

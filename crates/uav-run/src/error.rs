@@ -32,6 +32,10 @@ pub enum RunError {
     /// Anything else that stopped the work, said in words.
     #[error("{0}")]
     Failed(String),
+    /// Stopping was asked (Ctrl-C, SIGTERM, SIGHUP) before every run of the work was
+    /// complete; the message says how many and how to resume. The command line exits 130.
+    #[error("{0}")]
+    Interrupted(String),
     /// An error with what was being done when it happened.
     #[error("{context}: {source}")]
     Context {
@@ -72,8 +76,17 @@ impl RunError {
         match self {
             RunError::Usage(_) => true,
             RunError::Context { source, .. } => source.is_usage(),
-            RunError::Io { .. } | RunError::Rl(_) | RunError::Planner(_) | RunError::Failed(_) => false,
+            RunError::Io { .. }
+            | RunError::Rl(_)
+            | RunError::Planner(_)
+            | RunError::Failed(_)
+            | RunError::Interrupted(_) => false,
         }
+    }
+
+    /// Whether the work stopped because stopping was asked, resumable by running it again.
+    pub fn is_interrupted(&self) -> bool {
+        matches!(self.root(), RunError::Interrupted(_))
     }
 
     /// The innermost error, past every [`RunError::Context`].

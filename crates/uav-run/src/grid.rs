@@ -14,7 +14,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::config::Overrides;
-use crate::error::Result;
+use crate::error::{Result, RunError};
 use crate::train::{self, Control, TrainOptions, TrainSummary};
 
 /// One training of the grid.
@@ -117,6 +117,21 @@ pub fn run(jobs: &[Job], threads: usize, control: &Control) -> Result<Vec<Done>>
     results.into_iter().collect()
 }
 
+/// [`run`] for work that needs every run complete (a reproduction reads them all): when
+/// stopping was asked before they were, the error says how many are unfinished and that
+/// the same command resumes them, instead of the first missing file.
+pub fn run_complete(jobs: &[Job], threads: usize, control: &Control) -> Result<Vec<Done>> {
+    let done = run(jobs, threads, control)?;
+    let unfinished = done.iter().filter(|d| matches!(d.outcome, Outcome::Interrupted | Outcome::NotStarted)).count();
+    if unfinished > 0 {
+        return Err(RunError::Interrupted(format!(
+            "stopped with {unfinished} of {} runs unfinished (each interrupted one has a checkpoint): run the same command again to resume",
+            done.len()
+        )));
+    }
+    Ok(done)
+}
+
 fn one(job: &Job, control: &Control) -> Result<Done> {
     let dir = job.dir.clone();
     if train::is_complete(&dir, &job.name, &job.overrides)? {
@@ -133,4 +148,31 @@ fn one(job: &Job, control: &Control) -> Result<Done> {
     };
     let outcome = if summary.complete { outcome } else { Outcome::Interrupted };
     Ok(Done { dir, outcome, summary: Some(summary) })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stopping_before_the_runs_are_complete_is_an_interruption_not_a_missing_file() {
+        let dir = std::env::temp_dir().join(format!("uav-grid-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let control = Control::default();
+        control.stop.stop();
+        let jobs = vec![Job {
+            label: "pendulum seed 0".into(),
+            dir: dir.join("pendulum-0"),
+            name: "pendulum".into(),
+            overrides: Overrides { seed: Some(0), ..Overrides::default() },
+        }];
+        let done = run(&jobs, 1, &control).unwrap();
+        assert_eq!(done[0].outcome, Outcome::NotStarted);
+        let e = run_complete(&jobs, 1, &control).unwrap_err();
+        assert!(e.is_interrupted() && !e.is_usage(), "{e}");
+        assert!(e.to_string().contains("1 of 1 runs unfinished"), "{e}");
+        assert!(e.context("reproducing table-4.1").is_interrupted());
+        assert!(!RunError::failed("no").is_interrupted());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -230,7 +230,7 @@ pub fn reproduce(o: &Options) -> Result<Report> {
             });
         }
     }
-    let done = grid::run(&jobs, o.jobs, &o.control)?;
+    let done = grid::run_complete(&jobs, o.jobs, &o.control)?;
     let training_wall_s = jobs
         .iter()
         .zip(&done)

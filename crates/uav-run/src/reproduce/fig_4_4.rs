@@ -197,7 +197,7 @@ pub fn reproduce(o: &Options) -> Result<Report> {
             },
         })
         .collect();
-    let done = grid::run(&jobs, o.jobs, &o.control)?;
+    let done = grid::run_complete(&jobs, o.jobs, &o.control)?;
     let mut runs = Vec::new();
     for (&(algo, seed), d) in pairs.iter().zip(done) {
         let dir = d.dir.clone();

@@ -288,7 +288,7 @@ pub fn reproduce(o: &Options) -> Result<Report> {
             });
         }
     }
-    let done = grid::run(&jobs, o.jobs, &o.control)?;
+    let done = grid::run_complete(&jobs, o.jobs, &o.control)?;
     let mut runs = Vec::new();
     for (j, d) in jobs.iter().zip(&done) {
         let (variant, seed) = (j.label.split(' ').next().unwrap_or_default(), j.overrides.seed.unwrap_or(0));

@@ -224,7 +224,7 @@ pub fn reproduce(o: &Options) -> Result<Report> {
             },
         });
     }
-    let done = grid::run(&jobs, o.jobs, &o.control)?;
+    let done = grid::run_complete(&jobs, o.jobs, &o.control)?;
     let mut runs = Vec::new();
     for (&(algo, buffer, seed), d) in triples.iter().zip(done) {
         let dir = d.dir.clone();
