@@ -5,11 +5,13 @@
 
 pub mod fig_4_28;
 pub mod fig_4_4;
+pub mod fig_4_4_report;
 pub mod fig_5_3;
 pub mod fig_5_3_peer;
 pub mod fig_5_3_plots;
 pub mod table_3_3;
 pub mod table_4_1;
+pub mod table_4_1_report;
 
 use std::path::PathBuf;
 
