@@ -118,3 +118,42 @@ fn bad_axes_exit_2() {
     fails_with(&["sweep", "--task", "pendulum", "--set", "preset=zoo,thesis", "--out", s(&out)], &["--preset"]);
     fails_with(&["sweep", "--task", "pendulum", "--seeds", "3..1", "--out", s(&out)], &["--seeds"]);
 }
+
+#[cfg(unix)]
+#[test]
+fn a_stopped_sweep_exits_130_and_says_what_is_unfinished() {
+    use std::time::{Duration, Instant};
+    let out = scratch("stopped");
+    let child = common::spawn(&[
+        "sweep",
+        "--task",
+        "pendulum",
+        "--algo",
+        "ddpg",
+        "--seeds",
+        "0",
+        "--steps",
+        "100000000",
+        "--set",
+        "train.eval_every=0",
+        "--jobs",
+        "1",
+        "--quiet",
+        "--out",
+        s(&out),
+    ]);
+    let status = out.join("train.eval_every=0__seed0").join("status.json");
+    let t0 = Instant::now();
+    while !std::fs::read_to_string(&status).is_ok_and(|s| s.contains("running")) {
+        assert!(t0.elapsed() < Duration::from_secs(120), "the sweep's run did not start");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    let done = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert_eq!(done.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("1 of 1 runs unfinished") && stderr.contains("run the same command again"), "{stderr}");
+    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert!(csv.contains(",interrupted,"), "{csv}");
+}

@@ -57,6 +57,18 @@ impl Outcome {
             Outcome::NotStarted => "not started",
         }
     }
+
+    /// Whether the run still has work to do: interrupted (it has a checkpoint) or not
+    /// started. The same command resumes it.
+    pub fn is_unfinished(self) -> bool {
+        matches!(self, Outcome::Interrupted | Outcome::NotStarted)
+    }
+}
+
+/// Serialises an [`Outcome`] as the word reports print (`"not started"`), which is what
+/// `uav sweep --json` and its CSV carry.
+pub fn serialize_outcome_name<S: serde::Serializer>(o: &Outcome, s: S) -> std::result::Result<S::Ok, S::Error> {
+    s.serialize_str(o.name())
 }
 
 /// A job's result.
@@ -122,7 +134,7 @@ pub fn run(jobs: &[Job], threads: usize, control: &Control) -> Result<Vec<Done>>
 /// the same command resumes them, instead of the first missing file.
 pub fn run_complete(jobs: &[Job], threads: usize, control: &Control) -> Result<Vec<Done>> {
     let done = run(jobs, threads, control)?;
-    let unfinished = done.iter().filter(|d| matches!(d.outcome, Outcome::Interrupted | Outcome::NotStarted)).count();
+    let unfinished = done.iter().filter(|d| d.outcome.is_unfinished()).count();
     if unfinished > 0 {
         return Err(RunError::Interrupted(format!(
             "stopped with {unfinished} of {} runs unfinished (each interrupted one has a checkpoint): run the same command again to resume",

@@ -30,6 +30,13 @@ pub fn t975(dof: f64) -> f64 {
     1.960
 }
 
+/// The mean of a stream of values, summed in order; 0 for none (an empty column of a
+/// report, not an error).
+pub fn mean(v: impl IntoIterator<Item = f64>) -> f64 {
+    let (s, n) = v.into_iter().fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    s / n.max(1) as f64
+}
+
 /// Mean and sample standard deviation (`n - 1`; 0 for one value, NaN for none).
 pub fn mean_sd(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;

@@ -16,7 +16,7 @@ use serde::Serialize;
 
 use crate::config::Overrides;
 use crate::error::RunError;
-use crate::grid::{self, Job};
+use crate::grid::{self, Job, Outcome};
 use crate::plot::{self, Panel, Series};
 use crate::rundir;
 use crate::train::{self, Control};
@@ -53,8 +53,9 @@ pub struct RunRow {
     pub seed: u64,
     /// The run directory.
     pub run_dir: PathBuf,
-    /// What happened: trained, resumed, reused or interrupted.
-    pub outcome: String,
+    /// What happened: trained, resumed, reused, interrupted or not started.
+    #[serde(serialize_with = "grid::serialize_outcome_name")]
+    pub outcome: Outcome,
     /// Mean return of the run's last evaluation.
     pub final_mean_return: Option<f64>,
     /// Success rate of the last 100 training episodes, for tasks that define success.
@@ -175,7 +176,7 @@ pub fn sweep(opts: &Options) -> Result<(Vec<RunRow>, Vec<PathBuf>)> {
             seed,
             final_mean_return: last_eval(&d.dir),
             recent_success: recent_success(&d.dir),
-            outcome: d.outcome.name().to_string(),
+            outcome: d.outcome,
             wall_s: d.wall_s(),
             run_dir: d.dir,
         });
@@ -193,7 +194,7 @@ fn write_files(out: &Path, rows: &[RunRow]) -> Result<Vec<PathBuf>> {
             "\"{}\",{},{},{},{},{},{}",
             r.point,
             r.seed,
-            r.outcome,
+            r.outcome.name(),
             opt(r.final_mean_return),
             opt(r.recent_success),
             r.wall_s,
@@ -242,6 +243,11 @@ fn write_files(out: &Path, rows: &[RunRow]) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// How many of the sweep's runs still have work to do (interrupted or not started).
+pub fn unfinished(rows: &[RunRow]) -> usize {
+    rows.iter().filter(|r| r.outcome.is_unfinished()).count()
+}
+
 /// The table: per grid point, the final evaluation return and recent success across seeds.
 pub fn format_report(rows: &[RunRow], files: &[PathBuf]) -> String {
     let mut s = String::new();
@@ -272,10 +278,6 @@ pub fn format_report(rows: &[RunRow], files: &[PathBuf]) -> String {
             stat(mine.iter().filter_map(|r| r.recent_success).collect(), true)
         );
     }
-    let unfinished = rows.iter().filter(|r| r.outcome == "interrupted" || r.outcome == "not started").count();
-    if unfinished > 0 {
-        let _ = writeln!(s, "{unfinished} runs are unfinished: run the same command again to resume them");
-    }
     for r in rows {
         let _ = writeln!(
             s,
@@ -283,7 +285,7 @@ pub fn format_report(rows: &[RunRow], files: &[PathBuf]) -> String {
             if r.point.is_empty() { "default" } else { &r.point },
             r.seed,
             r.run_dir.display(),
-            r.outcome
+            r.outcome.name()
         );
     }
     for f in files {

@@ -51,7 +51,7 @@ fn significance(r: &Report, variants: &[(String, String)]) -> String {
     }
     let steady = |f: &ScenarioFigures| {
         let v: Vec<f64> = f.steady_error_m.iter().copied().filter(|e| e.is_finite()).collect();
-        (!v.is_empty()).then(|| mean(v.iter().copied()))
+        (!v.is_empty()).then(|| stats::mean(v.iter().copied()))
     };
     rows.push(("scenario 1 steady error (m)".into(), Box::new(move |x: &RunFigures| steady(&x.scenario_1)), 1.0));
     rows.push(("scenario 2 steady error (m)".into(), Box::new(move |x: &RunFigures| steady(&x.scenario_2)), 1.0));
@@ -69,18 +69,13 @@ fn significance(r: &Report, variants: &[(String, String)]) -> String {
     s
 }
 
-fn mean(v: impl Iterator<Item = f64>) -> f64 {
-    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    s / n.max(1) as f64
-}
-
 fn spread(v: &[f64]) -> String {
     if v.is_empty() {
         return "-".into();
     }
     let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    format!("{:.1}% [{:.1}, {:.1}]", 100.0 * mean(v.iter().copied()), 100.0 * lo, 100.0 * hi)
+    format!("{:.1}% [{:.1}, {:.1}]", 100.0 * stats::mean(v.iter().copied()), 100.0 * lo, 100.0 * hi)
 }
 
 /// The report as text: Table 4.1 beside the thesis's, the ablation and the scenarios.
@@ -145,7 +140,7 @@ pub fn format_report(r: &Report) -> String {
         let scen = |f: &dyn Fn(&RunFigures) -> &ScenarioFigures| {
             let formed: Vec<f64> = mine.iter().map(|y| f(y).time_to_formation_s).collect();
             let never = formed.iter().filter(|t| t.is_nan()).count();
-            let formed_mean = mean(formed.iter().copied().filter(|t| !t.is_nan()));
+            let formed_mean = stats::mean(formed.iter().copied().filter(|t| !t.is_nan()));
             format!(
                 "{:>6} / {:>5.2} / {:>4.2}",
                 if never == formed.len() {
@@ -155,8 +150,8 @@ pub fn format_report(r: &Report) -> String {
                 } else {
                     format!("{formed_mean:.1}")
                 },
-                mean(mine.iter().map(|y| mean(f(y).steady_error_m.iter().copied()))),
-                mean(mine.iter().map(|y| f(y).mean_accel_mps2)),
+                stats::mean(mine.iter().map(|y| stats::mean(f(y).steady_error_m.iter().copied()))),
+                stats::mean(mine.iter().map(|y| f(y).mean_accel_mps2)),
             )
         };
         let _ = writeln!(
@@ -175,7 +170,7 @@ pub fn format_report(r: &Report) -> String {
         let one = |f: &ScenarioFigures| {
             let formed =
                 if f.time_to_formation_s.is_nan() { "never".into() } else { format!("{:.1}", f.time_to_formation_s) };
-            format!("{formed:>6} / {:>5.2} / {:>4.2}", mean(f.steady_error_m.iter().copied()), f.mean_accel_mps2)
+            format!("{formed:>6} / {:>5.2} / {:>4.2}", stats::mean(f.steady_error_m.iter().copied()), f.mean_accel_mps2)
         };
         let _ = writeln!(
             s,
@@ -215,8 +210,8 @@ pub fn format_report(r: &Report) -> String {
     }
     let trained: Vec<&RunFigures> = r.runs.iter().filter(|x| x.wall_s > 0.0).collect();
     if !trained.is_empty() {
-        let wall = mean(trained.iter().map(|x| x.wall_s));
-        let rate = mean(trained.iter().map(|x| x.steps as f64 / x.wall_s));
+        let wall = stats::mean(trained.iter().map(|x| x.wall_s));
+        let rate = stats::mean(trained.iter().map(|x| x.steps as f64 / x.wall_s));
         let _ = writeln!(
             s,
             "mean training wall time {wall:.1} s per run ({} episodes), {rate:.0} env steps/s per run",

@@ -183,6 +183,12 @@ impl Default for FormationTaskConfig {
 }
 
 impl FormationTaskConfig {
+    /// The radius within which `B_flag` is 1 (m): `flag_radius_m` when set, else
+    /// `match_radius_m`.
+    pub fn flag_radius(&self) -> f64 {
+        self.flag_radius_m.unwrap_or(self.match_radius_m)
+    }
+
     /// Checks every value, naming the key at fault.
     pub fn validate(&self) -> Result<()> {
         self.follower.validate()?;

@@ -172,6 +172,7 @@ impl FormationEnv {
 
     fn write_obs(&self, obs: &mut [f32]) {
         let c = &self.config;
+        let flag_radius = c.flag_radius();
         let lp = self.leader_point();
         let slots = self.slots();
         for i in 0..FOLLOWERS {
@@ -189,7 +190,7 @@ impl FormationEnv {
             }
             o[9] = (wrap_pi(x[4] - lp.heading()) / PI) as f32;
             o[10] = ((x[5] - lp.pitch()) / (0.5 * PI)).clamp(-1.0, 1.0) as f32;
-            o[11] = if rel.distance_m < c.flag_radius_m.unwrap_or(c.match_radius_m) { 1.0 } else { 0.0 };
+            o[11] = if rel.distance_m < flag_radius { 1.0 } else { 0.0 };
         }
     }
 
