@@ -93,7 +93,7 @@ macro_rules! kernels {
                 } else {
                     let (bp, _) = panel.as_chunks_mut::<W>();
                     let bp = &mut bp[..blk.kc];
-                    pack_panel::<W>(b, blk.p0, blk.j0, nw, bp);
+                    pack_panel::<W, $fma>(b, blk.p0, blk.j0, nw, bp);
                     bp
                 };
                 let blk = Block { nw, ..*blk };
@@ -160,7 +160,7 @@ struct Block<'a> {
 
 /// Copies `B[p0 + p, j0 + j]` to `bp[p][j]` for `j < nw`, zeros for `nw <= j < W`.
 #[inline(always)]
-fn pack_panel<const W: usize>(b: View<'_>, p0: usize, j0: usize, nw: usize, bp: &mut [[f32; W]]) {
+fn pack_panel<const W: usize, const SIMD: bool>(b: View<'_>, p0: usize, j0: usize, nw: usize, bp: &mut [[f32; W]]) {
     let kc = bp.len();
     if b.cs == 1 {
         for (p, dst) in bp.iter_mut().enumerate() {
@@ -173,21 +173,95 @@ fn pack_panel<const W: usize>(b: View<'_>, p0: usize, j0: usize, nw: usize, bp: 
             }
         }
     } else {
-        // Column `j` of this block of `B` is contiguous when `rs == 1`; a transposing copy.
         if nw < W {
             bp.iter_mut().for_each(|dst| dst[nw..].fill(0.0));
         }
-        for j in 0..nw {
-            let start = p0 * b.rs + (j0 + j) * b.cs;
-            if b.rs == 1 {
-                for (dst, &v) in bp.iter_mut().zip(&b.data[start..start + kc]) {
-                    dst[j] = v;
+        let mut j = 0;
+        if b.rs == 1 {
+            // Column `j` of this block of `B` is contiguous: a transposing copy, 8 × 8 at a
+            // time. Written as a loop of strided single stores, it compiles to scatter
+            // instructions on AVX-512, which on the machines measured cost more than the
+            // products the panel feeds; the vector kernels transpose in registers instead.
+            while j + 8 <= nw {
+                let cols: [&[f32]; 8] = std::array::from_fn(|c| &b.data[p0 + (j0 + j + c) * b.cs..][..kc]);
+                for (q, rows) in bp.chunks_mut(8).enumerate() {
+                    let block = if rows.len() == 8 {
+                        transpose_8x8::<SIMD>(std::array::from_fn(|c| cols[c][q * 8..].first_chunk::<8>().unwrap()))
+                    } else {
+                        // The last block may be short: read as far as `kc`.
+                        std::array::from_fn(|r| std::array::from_fn(|c| cols[c].get(q * 8 + r).copied().unwrap_or(0.0)))
+                    };
+                    for (dst, row) in rows.iter_mut().zip(&block) {
+                        *dst[j..].first_chunk_mut::<8>().unwrap() = *row;
+                    }
                 }
-            } else {
-                for (p, dst) in bp.iter_mut().enumerate() {
-                    dst[j] = b.data[start + p * b.rs];
-                }
+                j += 8;
             }
+        }
+        for j in j..nw {
+            let start = p0 * b.rs + (j0 + j) * b.cs;
+            for (p, dst) in bp.iter_mut().enumerate() {
+                dst[j] = b.data[start + p * b.rs];
+            }
+        }
+    }
+}
+
+/// `out[r][c] = cols[c][r]`. `SIMD` is true only in the AVX2 and AVX-512 kernels, which
+/// run after their CPU check has found AVX2: there the transpose is eight vector loads,
+/// 24 shuffles and eight stores.
+#[inline(always)]
+fn transpose_8x8<const SIMD: bool>(cols: [&[f32; 8]; 8]) -> [[f32; 8]; 8] {
+    #[cfg(target_arch = "x86_64")]
+    if SIMD {
+        return x86::transpose_8x8(cols);
+    }
+    std::array::from_fn(|r| std::array::from_fn(|c| cols[c][r]))
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use std::arch::x86_64::{
+        __m256, _mm256_permute2f128_ps, _mm256_shuffle_ps, _mm256_unpackhi_ps, _mm256_unpacklo_ps,
+    };
+
+    /// See [`super::transpose_8x8`]; only called from the kernels compiled for AVX2 or
+    /// AVX-512, after their CPU check.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    pub(super) fn transpose_8x8(cols: [&[f32; 8]; 8]) -> [[f32; 8]; 8] {
+        // SAFETY: `[f32; 8]` and `__m256` have the same size, and every bit pattern is
+        // valid for both. The intrinsics need AVX, which every caller has checked for
+        // (this function is inlined into the AVX2 and AVX-512 kernels only).
+        unsafe {
+            let r: [__m256; 8] = std::array::from_fn(|c| std::mem::transmute::<[f32; 8], __m256>(*cols[c]));
+            let t0 = _mm256_unpacklo_ps(r[0], r[1]);
+            let t1 = _mm256_unpackhi_ps(r[0], r[1]);
+            let t2 = _mm256_unpacklo_ps(r[2], r[3]);
+            let t3 = _mm256_unpackhi_ps(r[2], r[3]);
+            let t4 = _mm256_unpacklo_ps(r[4], r[5]);
+            let t5 = _mm256_unpackhi_ps(r[4], r[5]);
+            let t6 = _mm256_unpacklo_ps(r[6], r[7]);
+            let t7 = _mm256_unpackhi_ps(r[6], r[7]);
+            let u0 = _mm256_shuffle_ps::<0x44>(t0, t2);
+            let u1 = _mm256_shuffle_ps::<0xEE>(t0, t2);
+            let u2 = _mm256_shuffle_ps::<0x44>(t1, t3);
+            let u3 = _mm256_shuffle_ps::<0xEE>(t1, t3);
+            let u4 = _mm256_shuffle_ps::<0x44>(t4, t6);
+            let u5 = _mm256_shuffle_ps::<0xEE>(t4, t6);
+            let u6 = _mm256_shuffle_ps::<0x44>(t5, t7);
+            let u7 = _mm256_shuffle_ps::<0xEE>(t5, t7);
+            let out = [
+                _mm256_permute2f128_ps::<0x20>(u0, u4),
+                _mm256_permute2f128_ps::<0x20>(u1, u5),
+                _mm256_permute2f128_ps::<0x20>(u2, u6),
+                _mm256_permute2f128_ps::<0x20>(u3, u7),
+                _mm256_permute2f128_ps::<0x31>(u0, u4),
+                _mm256_permute2f128_ps::<0x31>(u1, u5),
+                _mm256_permute2f128_ps::<0x31>(u2, u6),
+                _mm256_permute2f128_ps::<0x31>(u3, u7),
+            ];
+            out.map(|v| std::mem::transmute::<__m256, [f32; 8]>(v))
         }
     }
 }
