@@ -411,9 +411,9 @@ fn an_ftc_directory_exports_both_agents_and_they_link_together() {
         let h = std::fs::read_to_string(out.join(axis).join(format!("uav_policy_{axis}.h"))).unwrap();
         assert!(h.contains(&format!("void uav_policy_{axis}_act(")), "{h}");
     }
-    // Each agent's observation width is its own (lon 7, lat 11 with the robust terms).
+    // Each agent's observation width is its own (lon 8, lat 11 with the robust terms).
     assert!(
-        stdout.contains("uav_policy_lon") && stdout.contains("(7 -> 1,") && stdout.contains("(11 -> 2,"),
+        stdout.contains("uav_policy_lon") && stdout.contains("(8 -> 1,") && stdout.contains("(11 -> 2,"),
         "{stdout}"
     );
     if !have("cc", "linking the two agents") {

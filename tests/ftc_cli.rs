@@ -100,7 +100,8 @@ fn eval_prints_every_channel_for_sac_and_pid() {
 fn the_ablation_leaves_the_robust_terms_out() {
     let dir = scratch("ablation");
     train(&dir, "0", &["--robust-terms", "false"]);
-    for (axis, dim) in [("lon", 6), ("lat", 9)] {
+    // lon: 5.18 without η_e, θ, h' and the altitude reference's rate.
+    for (axis, dim) in [("lon", 7), ("lat", 9)] {
         let meta: serde_json::Value = serde_json::from_slice(&bytes(dir.join(axis).join("policy.json"))).unwrap();
         assert_eq!(meta["obs_dim"], dim, "{axis}");
     }

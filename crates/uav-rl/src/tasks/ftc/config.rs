@@ -17,13 +17,15 @@ use crate::error::{Result, RlError};
 /// rest are documented choices.
 ///
 /// The defaults are the tuned setting (preset `tuned`); [`FtcConfig::thesis`] is the
-/// thesis-literal one (preset `thesis`), which differs in four choices the thesis leaves
-/// open, each kept because it helped over three seeds (the README's ablation table):
-/// the agents act every 4th step of the model (`action_repeat`, 5 Hz instead of 20 Hz), the
-/// observation divides the tracking errors by 5° and 5 m instead of 20° and 20 m
-/// (`observation.angle_error_deg`, `observation.altitude_error_m`), the bank error weighs
-/// 0.1 instead of 1 beside the heading error's 1 (`reward.mu[3]`), and half of 1,000
-/// training episodes are healthy instead of half of 200 (`faults.healthy_episodes`).
+/// thesis-literal one (preset `thesis`), which differs in five choices the thesis leaves
+/// open, each kept because it helped over three or more seeds (the README's ablation
+/// tables): the agents act every 4th step of the model (`action_repeat`, 5 Hz instead of
+/// 20 Hz), the observation divides the tracking errors by 5° and 5 m instead of 20° and
+/// 20 m (`observation.angle_error_deg`, `observation.altitude_error_m`), the longitudinal
+/// agent also sees the altitude reference's rate (`observation.climb_rate_reference`), the
+/// bank error weighs 0.1 instead of 1 beside the heading error's 1 (`reward.mu[3]`), and
+/// half of 1,000 training episodes are healthy instead of half of 200
+/// (`faults.healthy_episodes`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FtcConfig {
@@ -105,12 +107,14 @@ impl Default for FtcConfig {
 
 impl FtcConfig {
     /// The thesis-literal setting (preset `thesis`): the defaults with the agents acting at
-    /// every step, the observation's error scales at 20° and 20 m, every error weight 1 and
-    /// 100 healthy episodes (of the preset's 200).
+    /// every step, the observation's error scales at 20° and 20 m and without the altitude
+    /// reference's rate (5.18 as printed), every error weight 1 and 100 healthy episodes
+    /// (of the preset's 200).
     pub fn thesis() -> Self {
         let mut c = Self { action_repeat: 1, ..Self::default() };
         c.observation.angle_error_deg = 20.0;
         c.observation.altitude_error_m = 20.0;
+        c.observation.climb_rate_reference = false;
         c.reward.mu[3] = 1.0;
         c.faults.healthy_episodes = 100;
         c

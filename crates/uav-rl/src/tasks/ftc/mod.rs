@@ -369,6 +369,7 @@ impl FtcEnv {
                 eta_e: self.robust_terms.eta_a,
                 theta: x[3],
                 climb: lon_climb_rate_m_s(x),
+                climb_ref: self.reference.climb_rate_m_s,
             }
             .write(&c.observation, robust, eb, obs),
             Axis::Lat => LatObservation {
@@ -401,7 +402,7 @@ impl FtcEnv {
 impl Env for FtcEnv {
     fn observation_space(&self) -> Space {
         let n = match self.axis {
-            Axis::Lon => LonObservation::dim(self.config.robust_terms),
+            Axis::Lon => LonObservation::dim(self.config.robust_terms, &self.config.observation),
             Axis::Lat => LatObservation::dim(self.config.robust_terms),
         };
         Space::uniform_box(n, -1.0, 1.0)

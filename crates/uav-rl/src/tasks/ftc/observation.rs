@@ -1,7 +1,7 @@
 //! The observations of the two agents (eqs. 5.18 and 5.21), each entry divided by a scale and
 //! clipped to `[-1, 1]` (the normalisation section 5.2.2 asks for).
 //!
-//! - lon: `h^d, h, q, E_h, η_e` (5.18), then `θ, h'`;
+//! - lon: `h^d, h, q, E_h, η_e` (5.18), then `θ, h'` and, in the tuned setting, `h^d'`;
 //! - lat: `ψ^d, φ^d, ψ, φ, p, r, E_ψ, E_φ, η_a, η_r` (5.21), then `β`.
 //!
 //! Departures from the printed sets, and why:
@@ -19,8 +19,10 @@
 //!   `θ` and the climb rate an altitude controller has no damping information but `q`, and
 //!   the lon model is open-loop unstable. lon also sees `θ` and the climb rate `h'`
 //!   (equivalently `w`), lat the sideslip `β`; `Δu` is held by the speed loop.
-//! - Without the robust terms (the ablation) the `η` entries are left out: lon has 6 entries,
-//!   lat 9.
+//! - The tuned setting's lon agent also sees the altitude reference's rate `h^d'`
+//!   ([`ObservationConfig::climb_rate_reference`]), which the PID baseline feeds forward.
+//! - Without the robust terms (the ablation) the `η` entries are left out: lon has 6 entries
+//!   (7 with `h^d'`), lat 9.
 
 use serde::{Deserialize, Serialize};
 
@@ -53,6 +55,16 @@ pub struct ObservationConfig {
     pub yaw_rate_deg_s: f64,
     /// Sideslip (deg). Default 10.
     pub sideslip_deg: f64,
+    /// lon also sees the altitude reference's rate `h^d'` (divided by `climb_rate_m_s`).
+    /// Default true (false in the thesis-literal setting). Not in (5.18): the references'
+    /// generator is part of the environment, and without its rate the observation is not
+    /// Markov on a ramp, so the learnt hold lags every ramp by the error that commands its
+    /// climb rate (2.2 m behind the evaluation's descent); the PID baseline feeds the same
+    /// rate forward. Measured (seeds 0-4, `uav train ftc-lon --seed S`, `uav eval RUN
+    /// --fault F`, altitude RMSE from 30 s on): see the README's FTC section. The lat agent
+    /// needs no such entry: its `φ^d` is the bank of the coordinated turn at the heading
+    /// reference's rate, which carries that rate.
+    pub climb_rate_reference: bool,
 }
 
 impl Default for ObservationConfig {
@@ -68,6 +80,7 @@ impl Default for ObservationConfig {
             roll_rate_deg_s: 30.0,
             yaw_rate_deg_s: 10.0,
             sideslip_deg: 10.0,
+            climb_rate_reference: true,
         }
     }
 }
@@ -124,12 +137,14 @@ pub struct LonObservation {
     pub theta: f64,
     /// `h'` (m/s).
     pub climb: f64,
+    /// `h^d'` (m/s), observed when [`ObservationConfig::climb_rate_reference`] is on.
+    pub climb_ref: f64,
 }
 
 impl LonObservation {
-    /// Entries with and without the robust term.
-    pub fn dim(robust: bool) -> usize {
-        if robust { 7 } else { 6 }
+    /// Entries with and without the robust term, with and without `h^d'`.
+    pub fn dim(robust: bool, c: &ObservationConfig) -> usize {
+        6 + usize::from(robust) + usize::from(c.climb_rate_reference)
     }
 
     /// Writes the normalised entries; `eta_bound` normalises `η_e`.
@@ -146,6 +161,9 @@ impl LonObservation {
         }
         v.push(norm(self.theta, d(c.pitch_deg)));
         v.push(norm(self.climb, c.climb_rate_m_s));
+        if c.climb_rate_reference {
+            v.push(norm(self.climb_ref, c.climb_rate_m_s));
+        }
         out[..v.len()].copy_from_slice(&v);
     }
 }
@@ -217,14 +235,33 @@ mod tests {
         assert_eq!(norm(f64::INFINITY, 1.0), 1.0);
         assert_eq!(norm(f64::NAN, 1.0), 0.0);
         // The thesis-literal error scales, 20 m and 20°, keep the numbers round.
-        let c = ObservationConfig { altitude_error_m: 20.0, angle_error_deg: 20.0, ..ObservationConfig::default() };
-        let o = LonObservation { h_ref: 10.0, h: 5.0, q: 0.0, e_h: 5.0, eta_e: 16.0, theta: 0.0, climb: 40.0 };
+        let c = ObservationConfig {
+            altitude_error_m: 20.0,
+            angle_error_deg: 20.0,
+            climb_rate_reference: false,
+            ..ObservationConfig::default()
+        };
+        let o = LonObservation {
+            h_ref: 10.0,
+            h: 5.0,
+            q: 0.0,
+            e_h: 5.0,
+            eta_e: 16.0,
+            theta: 0.0,
+            climb: 40.0,
+            climb_ref: -2.0,
+        };
         let mut out = [9.0f32; 7];
         o.write(&c, true, 16.0, &mut out);
         assert_eq!(out, [0.2, 0.1, 0.0, 0.25, 1.0, 0.0, 1.0]);
         let mut out = [9.0f32; 7];
         o.write(&c, false, 16.0, &mut out);
         assert_eq!(&out[..6], &[0.2, 0.1, 0.0, 0.25, 0.0, 1.0]);
+        let with_rate = ObservationConfig { climb_rate_reference: true, ..c };
+        assert_eq!((LonObservation::dim(true, &c), LonObservation::dim(true, &with_rate)), (7, 8));
+        let mut out = [9.0f32; 8];
+        o.write(&with_rate, true, 16.0, &mut out);
+        assert_eq!(out, [0.2, 0.1, 0.0, 0.25, 1.0, 0.0, 1.0, -0.1]);
         let l = LatObservation { eta_a: -17.6, eta_r: 8.0, ..Default::default() };
         let mut out = [9.0f32; 11];
         l.write(&c, true, 16.0, 17.6, &mut out);

@@ -135,7 +135,7 @@ fn observations_stay_in_their_space_under_every_fault_and_random_actions() {
             let space = e.observation_space();
             assert_eq!(
                 space.dim(),
-                if axis == Axis::Lon { 6 + usize::from(robust) } else { 9 + 2 * usize::from(robust) }
+                if axis == Axis::Lon { 7 + usize::from(robust) } else { 9 + 2 * usize::from(robust) }
             );
             let mut rng = ChaCha8Rng::seed_from_u64(1);
             let rc = &e.config().robust;
