@@ -53,6 +53,54 @@ fn tracking_panels(flights: &[Flight], with: &[&str], actuators: bool) -> Vec<Pa
     panels
 }
 
+/// The trace of every shown controller, one row per step of the one that steps most often
+/// (the PID and the thesis-literal SAC at 20 Hz beside the tuned SAC at 5 Hz): a controller
+/// that steps less often shows its latest step at or before the row's time (nothing before
+/// its first), so that a row holds every controller at the same time.
+fn trace_csv(shown: &[Flight]) -> String {
+    let mut t = String::from("t_s,psi_ref_deg,phi_ref_deg,h_ref_m");
+    for f in shown {
+        for c in ["psi_deg", "phi_deg", "h_m", "elevator_deg", "aileron_deg", "rudder_deg"] {
+            let _ = write!(t, ",{}_{c}", f.controller);
+        }
+    }
+    t.push('\n');
+    let steps = |f: &Flight| f.lat.t.len().min(f.lon.t.len());
+    let Some(base) = shown.iter().max_by_key(|f| steps(f)) else {
+        return t;
+    };
+    let mut latest: Vec<Option<usize>> = vec![None; shown.len()];
+    for k in 0..steps(base) {
+        let time = base.lat.t[k];
+        let _ = write!(t, "{},{},{},{}", time, base.lat.refs[k][0], base.lat.refs[k][1], base.lon.refs[k][0]);
+        for (f, j) in shown.iter().zip(&mut latest) {
+            // Times are multiples of the model's step, so "at or before" allows for rounding.
+            while let Some(next) =
+                j.map_or(Some(0), |j| Some(j + 1)).filter(|&n| n < steps(f) && f.lat.t[n] <= time + 1e-9)
+            {
+                *j = Some(next);
+            }
+            match *j {
+                Some(j) => {
+                    let _ = write!(
+                        t,
+                        ",{},{},{},{},{},{}",
+                        f.lat.meas[j][0],
+                        f.lat.meas[j][1],
+                        f.lon.meas[j][0],
+                        f.lon.surfaces[j][0],
+                        f.lat.surfaces[j][0],
+                        f.lat.surfaces[j][1]
+                    );
+                }
+                None => t.push_str(",,,,,,"),
+            }
+        }
+        t.push('\n');
+    }
+    t
+}
+
 pub(super) fn write_files(
     out: &Path,
     rows: &[ScenarioRow],
@@ -86,32 +134,7 @@ pub(super) fn write_files(
     uav_rl::policy::write_atomic(&path, csv.as_bytes())?;
     files.push(path);
     for ((scenario, shown), (stem, title)) in flights.iter().zip(FIGS) {
-        // The trace of every shown controller, one row per step.
-        let mut t = String::from("t_s,psi_ref_deg,phi_ref_deg,h_ref_m");
-        for f in shown {
-            for c in ["psi_deg", "phi_deg", "h_m", "elevator_deg", "aileron_deg", "rudder_deg"] {
-                let _ = write!(t, ",{}_{c}", f.controller);
-            }
-        }
-        t.push('\n');
-        let n = shown.iter().map(|f| f.lon.t.len().min(f.lat.t.len())).min().unwrap_or(0);
-        for k in 0..n {
-            let f0 = &shown[0];
-            let _ = write!(t, "{},{},{},{}", f0.lat.t[k], f0.lat.refs[k][0], f0.lat.refs[k][1], f0.lon.refs[k][0]);
-            for f in shown {
-                let _ = write!(
-                    t,
-                    ",{},{},{},{},{},{}",
-                    f.lat.meas[k][0],
-                    f.lat.meas[k][1],
-                    f.lon.meas[k][0],
-                    f.lon.surfaces[k][0],
-                    f.lat.surfaces[k][0],
-                    f.lat.surfaces[k][1]
-                );
-            }
-            t.push('\n');
-        }
+        let t = trace_csv(shown);
         let path = out.join(format!("trace-{}.csv", stem.trim_start_matches("fig-")));
         uav_rl::policy::write_atomic(&path, t.as_bytes())?;
         files.push(path);
@@ -268,4 +291,45 @@ pub fn format_report(r: &Report) -> String {
         let _ = writeln!(s, "wrote {}", f.display());
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reproduce::fig_5_3::AxisFlight;
+
+    /// A flight stepping every `dt` s for 1 s whose every value is its time.
+    fn flight(name: &str, dt: f64) -> Flight {
+        let t: Vec<f64> = (1..=(1.0 / dt).round() as usize).map(|k| k as f64 * dt).collect();
+        let same = t.iter().map(|&x| [x, x]).collect::<Vec<_>>();
+        let axis = AxisFlight {
+            t: t.clone(),
+            refs: same.clone(),
+            meas: same.clone(),
+            surfaces: same.clone(),
+            errors: same,
+            figures: Vec::new(),
+        };
+        Flight { controller: name.into(), lon: axis.clone(), lat: axis }
+    }
+
+    #[test]
+    fn the_trace_holds_every_controller_at_the_same_time() {
+        let csv = trace_csv(&[flight("slow", 0.2), flight("fast", 0.05)]);
+        let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+        // One row per step of the faster controller, over the whole second.
+        assert_eq!(rows.len(), 20);
+        for r in &rows {
+            let time: f64 = r[0].parse().unwrap();
+            let fast: f64 = r[4 + 6].parse().unwrap();
+            assert!((fast - time).abs() < 1e-12, "{r:?}");
+            // The slower one shows its latest step at or before the row's time.
+            if time < 0.2 - 1e-9 {
+                assert_eq!(r[4], "", "{r:?}");
+            } else {
+                let slow: f64 = r[4].parse().unwrap();
+                assert!(slow <= time + 1e-9 && time - slow < 0.2 - 1e-9, "{r:?}");
+            }
+        }
+    }
 }
