@@ -134,14 +134,25 @@ pub fn run(jobs: &[Job], threads: usize, control: &Control) -> Result<Vec<Done>>
 /// the same command resumes them, instead of the first missing file.
 pub fn run_complete(jobs: &[Job], threads: usize, control: &Control) -> Result<Vec<Done>> {
     let done = run(jobs, threads, control)?;
-    let unfinished = done.iter().filter(|d| d.outcome.is_unfinished()).count();
+    require_complete(done.iter().map(|d| d.outcome))?;
+    Ok(done)
+}
+
+/// [`RunError::Interrupted`], saying how many runs are unfinished and that the same command
+/// resumes them, when any of `outcomes` is; what a reproduction and `uav sweep` end with
+/// after Ctrl-C.
+pub fn require_complete(outcomes: impl IntoIterator<Item = Outcome>) -> Result<()> {
+    let (mut unfinished, mut total) = (0, 0);
+    for o in outcomes {
+        unfinished += usize::from(o.is_unfinished());
+        total += 1;
+    }
     if unfinished > 0 {
         return Err(RunError::Interrupted(format!(
-            "stopped with {unfinished} of {} runs unfinished (each interrupted one has a checkpoint): run the same command again to resume",
-            done.len()
+            "stopped with {unfinished} of {total} runs unfinished (each interrupted one has a checkpoint): run the same command again to resume"
         )));
     }
-    Ok(done)
+    Ok(())
 }
 
 fn one(job: &Job, control: &Control) -> Result<Done> {

@@ -243,11 +243,6 @@ fn write_files(out: &Path, rows: &[RunRow]) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// How many of the sweep's runs still have work to do (interrupted or not started).
-pub fn unfinished(rows: &[RunRow]) -> usize {
-    rows.iter().filter(|r| r.outcome.is_unfinished()).count()
-}
-
 /// The table: per grid point, the final evaluation return and recent success across seeds.
 pub fn format_report(rows: &[RunRow], files: &[PathBuf]) -> String {
     let mut s = String::new();

@@ -61,12 +61,5 @@ pub fn run(args: SweepArgs) -> Result<()> {
     }
     // Stopped early: the table and files are written for what finished, and the exit code
     // says the sweep is not done, as `uav train` and the reproductions say it.
-    let unfinished = uav_run::sweep::unfinished(&rows);
-    if unfinished > 0 {
-        return Err(uav_run::RunError::Interrupted(format!(
-            "stopped with {unfinished} of {} runs unfinished (each interrupted one has a checkpoint): run the same command again to resume",
-            rows.len()
-        )));
-    }
-    Ok(())
+    uav_run::grid::require_complete(rows.iter().map(|r| r.outcome))
 }

@@ -75,10 +75,10 @@ fn trace_csv(shown: &[Flight]) -> String {
         let _ = write!(t, "{},{},{},{}", time, base.lat.refs[k][0], base.lat.refs[k][1], base.lon.refs[k][0]);
         for (f, j) in shown.iter().zip(&mut latest) {
             // Times are multiples of the model's step, so "at or before" allows for rounding.
-            while let Some(next) =
-                j.map_or(Some(0), |j| Some(j + 1)).filter(|&n| n < steps(f) && f.lat.t[n] <= time + 1e-9)
-            {
+            let mut next = j.map_or(0, |j| j + 1);
+            while next < steps(f) && f.lat.t[next] <= time + 1e-9 {
                 *j = Some(next);
+                next += 1;
             }
             match *j {
                 Some(j) => {
