@@ -78,7 +78,7 @@ fn eval_prints_every_channel_for_sac_and_pid() {
             assert_eq!(e["baselines"][0]["controller"], "pid", "{e}");
             for who in [e, &e["baselines"][0]] {
                 for c in channels {
-                    for key in ["rmse", "max_error", "rmse_late", "recovery_time"] {
+                    for key in ["rmse", "max_error", "rmse_late", "recovery_time", "max_transient"] {
                         let unit = if key == "recovery_time" { "s" } else { c.rsplit('_').next().unwrap() };
                         let name = format!("{key}_{}_{unit}", c.split('_').next().unwrap());
                         let x = who["metrics"].as_array().unwrap().iter().find(|x| x["name"] == name.as_str());
@@ -91,6 +91,20 @@ fn eval_prints_every_channel_for_sac_and_pid() {
     }
     let text = ok(&["eval", s(&dir), "--fault", "loe"]);
     assert!(text.contains("recovery_time_psi_s") && text.contains("== lat") && text.contains("pid"), "{text}");
+    // Drawn references: 20 episodes by default, each its own references (so its own return),
+    // the same ones for the policy and the PID, and the same again for the same seed.
+    let drawn = |seed: &str| {
+        let out = ok(&["eval", s(&dir.join("lat")), "--fault", "loe", "--references", "random", "--seed", seed, "--json"]);
+        serde_json::from_str::<serde_json::Value>(&out).unwrap()
+    };
+    let v = drawn("1000000");
+    assert_eq!(v["scenario"], "loe@random");
+    let returns = v["returns"].as_array().unwrap();
+    assert_eq!(returns.len(), 20);
+    assert!(returns.iter().any(|r| *r != returns[0]), "{returns:?}");
+    assert_eq!(v["baselines"][0]["returns"].as_array().unwrap().len(), 20);
+    assert_eq!(drawn("1000000")["returns"], v["returns"]);
+    assert_ne!(drawn("2000000")["returns"], v["returns"]);
     // A sub-run is an ordinary run; its scenario is a fault.
     let text = ok(&["eval", s(&dir.join("lat")), "--scenario", "rudder-stuck", "--episodes", "1"]);
     assert!(text.contains("rmse_psi_deg"), "{text}");
@@ -116,6 +130,7 @@ fn bad_input_exits_2_with_a_clear_message() {
     fails_with(&["eval", s(&dir), "--fault", "engine-fire"], &["unknown fault", "rudder-stuck"]);
     fails_with(&["eval", s(&dir), "--fault", "flap:stuck=5"], &["\"flap\"", "no such actuator", "aileron"]);
     fails_with(&["eval", s(&dir), "--fault", "rudder:loe=2"], &["bad value", "[0, 1]"]);
+    fails_with(&["eval", s(&dir), "--fault", "loe", "--references", "wild"], &["--references", "\"wild\"", "evaluation", "random"]);
     fails_with(&["train", "pendulum", "--robust-terms", "false"], &["--robust-terms", "ftc-lon", "pendulum"]);
     fails_with(
         &["train", "ftc", "--set", "ftc.faults.custom=[{actuator = \"flap\", kind = \"stuck\", value = 1.0}]"],
@@ -139,6 +154,8 @@ fn reproduce_writes_the_figures_and_quotes_the_thesis() {
     // The peer is opt-in; the report says how to add it.
     assert!(text.contains("sb3-sac: not run (pass --peer sb3"), "{text}");
     assert!(text.contains("== rudder:stuck=2.03 =="), "{text}");
+    // The held-out check: drawn references, each figure a mean over 20 episodes.
+    assert!(text.contains("== loe@random ==") && text.contains("the mean over 20 episodes"), "{text}");
     for f in [
         "fig-5.3.png",
         "fig-5.4.png",
@@ -151,8 +168,9 @@ fn reproduce_writes_the_figures_and_quotes_the_thesis() {
         assert!(out_dir.join(f).is_file(), "{f}");
     }
     let csv = std::fs::read_to_string(out_dir.join("fig-5.3-summary.csv")).unwrap();
-    // 4 scenarios x (3 variants + PID) x 3 channels.
-    assert_eq!(csv.lines().count(), 1 + 48, "{csv}");
+    // (4 scenarios + 2 held-out) x (3 variants + PID) x 3 channels.
+    assert_eq!(csv.lines().count(), 1 + 72, "{csv}");
+    assert_eq!(csv.lines().filter(|l| l.starts_with("none@random,pid,,psi,deg,20,")).count(), 1, "{csv}");
     // The thesis-literal variant trained from its own preset.
     let thesis = std::fs::read_to_string(out_dir.join("runs/sac-thesis__0/lat/config.toml")).unwrap();
     assert!(thesis.contains("preset = \"thesis\"") && thesis.contains("action_repeat = 1"), "{thesis}");

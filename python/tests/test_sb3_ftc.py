@@ -60,6 +60,7 @@ def test_the_figures_are_those_uav_eval_reports_for_the_same_policy(tmp_path):
         assert mine[ch]["rmse"] == pytest.approx(metrics[f"rmse_{ch}_deg"], rel=1e-12)
         assert mine[ch]["rmse_late"] == pytest.approx(metrics[f"rmse_late_{ch}_deg"], rel=1e-12)
         assert mine[ch]["max_error"] == pytest.approx(metrics[f"max_error_{ch}_deg"], rel=1e-12)
+        assert mine[ch]["max_after_fault"] == pytest.approx(metrics[f"max_transient_{ch}_deg"], rel=1e-12)
         # The transient's largest error lies within the episode's.
         assert 0.0 <= mine[ch]["max_after_fault"] <= mine[ch]["max_error"] + 1e-12
 

@@ -13,8 +13,7 @@ error in the 10 s after the fault, RMSE from ``late_after_s`` after the fault, r
 computed by the same environment, plus the training's wall time and per-episode returns.
 
 The figures come from the environment's own end-of-episode metrics, so they are the ones
-``uav eval`` reports for the project's agents; only the transient's largest error is taken
-from the per-step errors here, over the same window as the Rust side.
+``uav eval`` reports for the project's agents.
 """
 
 from __future__ import annotations
@@ -46,6 +45,7 @@ _METRICS = {
     "rmse_late": "rmse_late_{c}_{u}",
     "recovery_s": "recovery_time_{c}_s",
     "recovered": "recovered_{c}",
+    "max_after_fault": "max_transient_{c}_{u}",
 }
 
 
@@ -90,24 +90,16 @@ def evaluate(
     episode of ``axis`` under ``scenario``; the figures per channel."""
     task, channels = AXES[axis]
     cfg = scenario_config(config, scenario)
-    fault_s = float(cfg.get("faults", {}).get("time_s", 10.0))
     env = make(task, seed=0, action_scale="normalized", **cfg)
     obs, _ = env.reset(seed=0)
-    transient = {name: 0.0 for name, _, _ in channels}
     while True:
         obs, _, terminated, truncated, info = env.step(np.asarray(act(obs), dtype=np.float32))
-        t = info["time_s"]
-        if fault_s - 1e-9 <= t <= fault_s + 10.0 + 1e-9:
-            for name, key, unit in channels:
-                e = abs(info[key]) * (180.0 / np.pi if unit == "deg" else 1.0)
-                transient[name] = max(transient[name], e)
         if terminated or truncated:
             break
     figures = {}
     for name, _, unit in channels:
         f = {m: float(info[k.format(c=name, u=unit)]) for m, k in _METRICS.items()}
         f["recovered"] = bool(f["recovered"])
-        f["max_after_fault"] = transient[name]
         f["unit"] = unit
         figures[name] = f
     return figures

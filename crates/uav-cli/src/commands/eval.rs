@@ -46,6 +46,11 @@ pub struct EvalArgs {
     /// The fault-tolerant controllers' fault from 10 s (the same as --scenario).
     #[arg(long, conflicts_with = "scenario")]
     fault: Option<String>,
+    /// Fault-tolerant runs: the references flown, evaluation (the default: the fixed profile
+    /// of Figs. 5.3-5.6) or random (drawn per episode as in training, from the evaluation's
+    /// seeds: references the controllers were not tuned on; 20 episodes unless --episodes).
+    #[arg(long, value_name = "REFS", conflicts_with_all = ["platform", "model"])]
+    references: Option<String>,
     /// Landing runs: the platform motion, shuttle, circle or both (default both).
     #[arg(long, conflicts_with_all = ["scenario", "fault"])]
     platform: Option<String>,
@@ -86,6 +91,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
         (_, Some(n)) => ("--trials", Some(n)),
         _ => ("--episodes", None),
     };
+    let drawn = args.references.as_deref() == Some("random");
     let episodes = episodes
         .map(|n| {
             u32::try_from(n).ok().filter(|n| (1..=1_000_000).contains(n)).ok_or_else(|| {
@@ -94,9 +100,16 @@ pub fn run(args: EvalArgs) -> Result<()> {
                 ))
             })
         })
-        .transpose()?;
+        .transpose()?
+        .or(drawn.then_some(20));
     let scenario = match (&args.platform, &args.model) {
-        (None, None) => args.scenario.clone().or(args.fault.clone()),
+        (None, None) => {
+            let named = args.scenario.clone().or(args.fault.clone());
+            match &args.references {
+                Some(r) => Some(format!("{}@{r}", named.as_deref().unwrap_or("none"))),
+                None => named,
+            }
+        }
         (p, m) => Some(format!("{}-{}", p.as_deref().unwrap_or("both"), m.as_deref().unwrap_or("sim"))),
     };
     let baselines = match args.baseline.as_str() {

@@ -3,9 +3,11 @@
 //! trained over several seeds (each a `uav train ftc` group: `lon/` and `lat/`), then flown
 //! with the tuned PID on the evaluation references under no fault, loss of effectiveness, a
 //! stuck rudder at the thesis's 5° and at the largest angle the model can trim (Figs.
-//! 5.3-5.6), the tracking figures of every channel beside each other; with `--peer sb3`,
-//! Stable-Baselines3's SAC in the thesis-literal setting beside them
-//! ([`super::fig_5_3_peer`]).
+//! 5.3-5.6), the tracking figures of every channel beside each other; then, as the check on
+//! references none of the settings was tuned on, every controller without a fault and under
+//! loss of effectiveness over [`HELD_OUT_EPISODES`] episodes of drawn references
+//! ([`HELD_OUT`]); with `--peer sb3`, Stable-Baselines3's SAC in the thesis-literal setting
+//! beside them on the evaluation references ([`super::fig_5_3_peer`]).
 
 use std::path::PathBuf;
 
@@ -41,6 +43,15 @@ pub fn scenarios(config: &FtcConfig) -> Vec<String> {
     vec!["none".into(), "loe".into(), "rudder-stuck".into(), format!("rudder:stuck={max:.2}")]
 }
 
+/// The held-out scenarios: references drawn per episode (as in training, from seeds no
+/// training draws from), no fault and loss of effectiveness.
+pub const HELD_OUT: [&str; 2] = ["none@random", "loe@random"];
+/// Episodes per controller of each held-out scenario.
+pub const HELD_OUT_EPISODES: u32 = 20;
+/// The seed of the first held-out episode: far from the training seeds (0, 1, ...) and the
+/// trainer's evaluation seed (1e9).
+pub const HELD_OUT_SEED: u64 = 1_000_000;
+
 /// One axis flown over an episode: time, references, measurements and applied surfaces per
 /// step, and its figures.
 #[derive(Debug, Clone, Default)]
@@ -56,13 +67,14 @@ pub struct AxisFlight {
     /// Tracking errors as the environment computes them: lon `[E_h, 0]` (m), lat
     /// `[E_ψ, E_φ]` (deg, `E_ψ` wrapped).
     pub errors: Vec<[f64; 2]>,
-    /// The episode's figures per channel (lon `h`; lat `ψ`, `φ`).
+    /// The episode's figures per channel (lon `h`; lat `ψ`, `φ`), as the environment's
+    /// episode metrics give them (six per channel).
     pub figures: Vec<ChannelFigures>,
 }
 
 impl AxisFlight {
     /// The flight of one axis from the steps an evaluation kept and its episode figures
-    /// (five per channel, in the order of the task's metrics).
+    /// (six per channel, in the order of the task's metrics).
     fn of(lat: bool, flown: &Flown) -> Result<Self> {
         let steps = flown.steps.as_ref().ok_or_else(|| RunError::failed("internal: the flight kept no steps"))?;
         let c = |n: &str| steps.column(n);
@@ -86,19 +98,25 @@ impl AxisFlight {
                 pairs(c("error_h_m"), zeros(n)),
             )
         };
-        let metrics = &flown.episodes.first().ok_or_else(|| RunError::failed("internal: no episode"))?.info.metrics;
-        let figures = metrics
-            .chunks_exact(5)
-            .map(|f| ChannelFigures {
-                rmse: f[0],
-                max_error: f[1],
-                rmse_late: f[2],
-                recovery_s: f[3],
-                recovered: f[4] != 0.0,
-            })
-            .collect();
+        let first = flown.episodes.first().ok_or_else(|| RunError::failed("internal: no episode"))?;
+        let figures = figures(&first.info.metrics);
         Ok(AxisFlight { t, refs, meas, surfaces, errors, figures })
     }
+}
+
+/// The figures per channel of an episode's metrics (six per channel, in the task's order).
+fn figures(metrics: &[f64]) -> Vec<ChannelFigures> {
+    metrics
+        .chunks_exact(6)
+        .map(|f| ChannelFigures {
+            rmse: f[0],
+            max_error: f[1],
+            rmse_late: f[2],
+            recovery_s: f[3],
+            recovered: f[4] != 0.0,
+            max_transient: f[5],
+        })
+        .collect()
 }
 
 /// One channel's figures for one controller.
@@ -110,6 +128,8 @@ pub struct ChannelRow {
     pub unit: String,
     /// One of [`CONTROLLERS`].
     pub controller: String,
+    /// Episodes the figures are the mean of (1 on the evaluation references).
+    pub episodes: u32,
     /// RMSE over the episode.
     pub rmse: f64,
     /// Largest error over the episode.
@@ -120,8 +140,10 @@ pub struct ChannelRow {
     pub rmse_late: f64,
     /// Recovery time (s) after the fault time, back within the band for good.
     pub recovery_s: f64,
-    /// Whether the channel ended within its band.
+    /// Whether the channel ended within its band (in every episode).
     pub recovered: bool,
+    /// The share of episodes in which it did.
+    pub recovered_share: f64,
     /// The band (same unit).
     pub band: f64,
 }
@@ -140,26 +162,20 @@ pub struct Flight {
 impl Flight {
     /// The rows of `ψ`, `φ`, `h`.
     pub fn rows(&self, cfg: &FtcConfig) -> Vec<ChannelRow> {
-        let fault = cfg.faults.time_s;
-        let transient = |a: &AxisFlight, i: usize| {
-            a.t.iter()
-                .zip(&a.errors)
-                .filter(|(t, _)| **t >= fault - 1e-9 && **t <= fault + 10.0 + 1e-9)
-                .map(|(_, e)| e[i].abs())
-                .fold(0.0, f64::max)
-        };
         let row = |name: &str, unit: &str, a: &AxisFlight, i: usize, band: f64| {
             let f = a.figures[i];
             ChannelRow {
                 channel: name.into(),
                 unit: unit.into(),
                 controller: self.controller.clone(),
+                episodes: 1,
                 rmse: f.rmse,
                 max_error: f.max_error,
-                max_after_fault: transient(a, i),
+                max_after_fault: f.max_transient,
                 rmse_late: f.rmse_late,
                 recovery_s: f.recovery_s,
                 recovered: f.recovered,
+                recovered_share: f64::from(u8::from(f.recovered)),
                 band,
             }
         };
@@ -255,6 +271,72 @@ fn eval_config(dir: &std::path::Path, fault: &str) -> Result<FtcConfig> {
     Ok(uav_rl::tasks::ftc::task::with_fault(&setup.task, fault)?)
 }
 
+/// Flies both agents of the ftc group `dir` (and, when `with_pid`, the PID) over
+/// [`HELD_OUT_EPISODES`] episodes of the held-out scenario `scenario`; per controller, the
+/// rows of `ψ`, `φ`, `h` with each figure the mean over the episodes.
+fn fly_held_out(
+    dir: &std::path::Path,
+    scenario: &str,
+    label: &str,
+    with_pid: bool,
+    cfg: &FtcConfig,
+) -> Result<Vec<Vec<ChannelRow>>> {
+    let opts = EvalOptions {
+        episodes: Some(HELD_OUT_EPISODES),
+        seed: HELD_OUT_SEED,
+        scenario: Some(scenario.into()),
+        baselines: if with_pid { Baselines::Named(vec!["pid".into()]) } else { Baselines::None },
+        no_log: true,
+        ..EvalOptions::default()
+    };
+    let lon = crate::eval::fly_run(&dir.join("lon"), &opts)?.controllers;
+    let lat = crate::eval::fly_run(&dir.join("lat"), &opts)?.controllers;
+    let channels = [
+        ("psi", "deg", cfg.recovery_band_angle_deg),
+        ("phi", "deg", cfg.recovery_band_bank_deg),
+        ("h", "m", cfg.recovery_band_altitude_m),
+    ];
+    lon.iter()
+        .zip(&lat)
+        .map(|(o, a)| {
+            let controller = if o.controller == "policy" { label.to_string() } else { o.controller.clone() };
+            // Per episode: ψ, φ from the lateral flight, h from the longitudinal one.
+            let per_episode: Vec<Vec<ChannelFigures>> = o
+                .episodes
+                .iter()
+                .zip(&a.episodes)
+                .map(|(lon, lat)| figures(&lat.info.metrics).into_iter().chain(figures(&lon.info.metrics)).collect())
+                .collect();
+            let n = per_episode.len();
+            if n == 0 || per_episode.iter().any(|f| f.len() != channels.len()) {
+                return Err(RunError::failed("internal: a held-out flight without its figures"));
+            }
+            Ok(channels
+                .iter()
+                .enumerate()
+                .map(|(i, &(channel, unit, band))| {
+                    let m =
+                        |f: &dyn Fn(&ChannelFigures) -> f64| crate::stats::mean(per_episode.iter().map(|e| f(&e[i])));
+                    ChannelRow {
+                        channel: channel.into(),
+                        unit: unit.into(),
+                        controller: controller.clone(),
+                        episodes: n as u32,
+                        rmse: m(&|f| f.rmse),
+                        max_error: m(&|f| f.max_error),
+                        max_after_fault: m(&|f| f.max_transient),
+                        rmse_late: m(&|f| f.rmse_late),
+                        recovery_s: m(&|f| f.recovery_s),
+                        recovered: per_episode.iter().all(|e| e[i].recovered),
+                        recovered_share: m(&|f| f64::from(u8::from(f.recovered))),
+                        band,
+                    }
+                })
+                .collect())
+        })
+        .collect()
+}
+
 /// Trains (or reuses) every run, flies every controller under every scenario and writes the
 /// CSV, PNG and JSON files.
 pub fn reproduce(o: &Options) -> Result<Report> {
@@ -336,6 +418,26 @@ pub fn reproduce(o: &Options) -> Result<Report> {
         rows.extend(pid.rows(&cfg).into_iter().map(|row| ScenarioRow { scenario: scenario.clone(), seed: None, row }));
         shown.push(pid);
         flights.push((scenario.clone(), shown));
+    }
+    for scenario in HELD_OUT {
+        let cfg = eval_config(&first, scenario)?;
+        let mut pid = None;
+        for (variant, _, _) in VARIANTS {
+            for &seed in &seeds {
+                let dir = o.out.join("runs").join(format!("{variant}__{seed}"));
+                let with_pid = pid.is_none();
+                let mut f = fly_held_out(&dir, scenario, variant, with_pid, &cfg)?;
+                if with_pid {
+                    pid = f.pop();
+                }
+                let rows_of = |r: Vec<ChannelRow>, seed| {
+                    r.into_iter().map(move |row| ScenarioRow { scenario: scenario.to_string(), seed, row })
+                };
+                rows.extend(rows_of(f.remove(0), Some(seed)));
+            }
+        }
+        let pid = pid.ok_or_else(|| RunError::failed("internal: no PID flight"))?;
+        rows.extend(pid.into_iter().map(|row| ScenarioRow { scenario: scenario.to_string(), seed: None, row }));
     }
     let (peer_note, peer_wall_s) = match o.peer.as_deref() {
         None => (Some("not run (pass --peer sb3: about half an hour per agent on 2 cores)".to_string()), Vec::new()),

@@ -89,16 +89,19 @@ fn rows_of(v: &Value, scenario: &str, bands: &[(&str, f64)]) -> Result<Vec<Chann
     for (channel, band) in bands {
         let Some(f) = figs.get(*channel) else { continue };
         let num = |k: &str| f.get(k).and_then(Value::as_f64).ok_or_else(bad);
+        let recovered = f.get("recovered").and_then(Value::as_bool).ok_or_else(bad)?;
         out.push(ChannelRow {
             channel: (*channel).into(),
             unit: f.get("unit").and_then(Value::as_str).unwrap_or("").into(),
             controller: CONTROLLER.into(),
+            episodes: 1,
             rmse: num("rmse")?,
             max_error: num("max_error")?,
             max_after_fault: num("max_after_fault")?,
             rmse_late: num("rmse_late")?,
             recovery_s: num("recovery_s")?,
-            recovered: f.get("recovered").and_then(Value::as_bool).ok_or_else(bad)?,
+            recovered,
+            recovered_share: f64::from(u8::from(recovered)),
             band: *band,
         });
     }

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use super::fig_5_3::{CONTROLLERS, ChannelRow, Flight, Report, ScenarioRow, TrainedRun};
 use crate::error::Result;
 use crate::plot::{self, Panel, Series};
+use crate::stats::mean_sd;
 
 const FIGS: [(&str, &str); 4] = [
     ("fig-5.3", "Fig. 5.3 no fault"),
@@ -109,24 +110,26 @@ pub(super) fn write_files(
 ) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     let mut csv = String::from(
-        "scenario,controller,seed,channel,unit,rmse,max_error,max_after_fault,rmse_late,recovery_s,recovered,band\n",
+        "scenario,controller,seed,channel,unit,episodes,rmse,max_error,max_after_fault,rmse_late,recovery_s,recovered,recovered_share,band\n",
     );
     for r in rows {
         let x = &r.row;
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.scenario,
             x.controller,
             r.seed.map(|s| s.to_string()).unwrap_or_default(),
             x.channel,
             x.unit,
+            x.episodes,
             x.rmse,
             x.max_error,
             x.max_after_fault,
             x.rmse_late,
             x.recovery_s,
             u8::from(x.recovered),
+            x.recovered_share,
             x.band
         );
     }
@@ -163,7 +166,7 @@ pub(super) fn write_files(
 }
 
 /// The thesis's findings per figure (chapter 5 gives no tables or numbers).
-pub const THESIS_FINDINGS: [(&str, &str); 5] = [
+pub const THESIS_FINDINGS: [(&str, &str); 7] = [
     ("none", "Fig. 5.3: \"the SAC controller is trying to minimize the overall errors and tracks the reference well\""),
     (
         "loe",
@@ -176,6 +179,14 @@ pub const THESIS_FINDINGS: [(&str, &str); 5] = [
     (
         "rudder-stuck-trim",
         "(not in the thesis) the rudder stuck at the largest angle this model can trim with the aileron within its limit",
+    ),
+    (
+        "none@random",
+        "(not in the thesis) no fault, references drawn per episode as in training from seeds no training drew: the check on references none of the settings was tuned on",
+    ),
+    (
+        "loe@random",
+        "(not in the thesis) Fig. 5.4's loss of effectiveness at 10 s on references drawn per episode as in training from seeds no training drew",
     ),
     (
         "pid",
@@ -194,16 +205,9 @@ fn mean_row<'a>(rows: impl Iterator<Item = &'a ScenarioRow>) -> Option<ChannelRo
         rmse_late: m(&|r| r.rmse_late),
         recovery_s: m(&|r| r.recovery_s),
         recovered: v.iter().all(|r| r.recovered),
+        recovered_share: m(&|r| r.recovered_share),
         ..first
     })
-}
-
-/// Mean and sample standard deviation.
-fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let sd = if v.len() > 1 { (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() } else { 0.0 };
-    (m, sd)
 }
 
 /// The report as text: per scenario the thesis's finding, then our figures (mean ± sd over
@@ -221,7 +225,15 @@ pub fn format_report(r: &Report) -> String {
         let key = if scenario.starts_with("rudder:stuck=") { "rudder-stuck-trim" } else { scenario };
         let finding = THESIS_FINDINGS.iter().find(|(k, _)| *k == key).map(|(_, v)| *v).unwrap_or("");
         let _ = writeln!(s, "\n== {scenario} ==\nthesis: {finding}");
-        let _ = writeln!(s, "ours (mean ± sd over {seeds} seed(s); the PID is deterministic):");
+        let episodes = r.rows.iter().find(|x| x.scenario == scenario).map_or(1, |x| x.row.episodes);
+        if episodes > 1 {
+            let _ = writeln!(
+                s,
+                "ours (each figure the mean over {episodes} episodes, then mean ± sd over {seeds} seed(s); recovered: the share of episodes):"
+            );
+        } else {
+            let _ = writeln!(s, "ours (mean ± sd over {seeds} seed(s); the PID is deterministic):");
+        }
         let _ = writeln!(
             s,
             "{:>7} {:>14} {:>17} {:>17} {:>17} {:>10}",
@@ -240,17 +252,19 @@ pub fn format_report(r: &Report) -> String {
                     let (m, sd) = mean_sd(&sel.iter().map(|x| f(&x.row)).collect::<Vec<_>>());
                     format!("{m:6.2} ± {sd:5.2} {:<3}", sel[0].row.unit)
                 };
-                let rec = sel.iter().filter(|x| x.row.recovered).count();
+                let rec = if episodes > 1 {
+                    format!("{:>9.0} %", 100.0 * m.recovered_share)
+                } else {
+                    format!("{:>6}/{}", sel.iter().filter(|x| x.row.recovered).count(), sel.len())
+                };
                 let _ = writeln!(
                     s,
-                    "{:>7} {:>14} {} {} {} {:>6}/{}",
+                    "{:>7} {:>14} {} {} {} {rec}",
                     c,
                     ctl,
                     col(&|x| x.rmse),
                     col(&|x| x.max_after_fault),
                     col(&|x| x.rmse_late),
-                    rec,
-                    sel.len()
                 );
                 table.push(m);
             }
@@ -272,7 +286,9 @@ pub fn format_report(r: &Report) -> String {
             }
         }
     }
-    let _ = writeln!(s, "\nthesis: {}", THESIS_FINDINGS[4].1);
+    if let Some((_, pid)) = THESIS_FINDINGS.iter().find(|(k, _)| *k == "pid") {
+        let _ = writeln!(s, "\nthesis: {pid}");
+    }
     if let Some(note) = &r.peer_note {
         let _ = writeln!(s, "sb3-sac: {note}");
     }

@@ -66,19 +66,22 @@ pub const LAT_INFO: [&str; 29] = [
 ];
 
 /// The episode metrics of the lon task.
-pub const LON_METRICS: [&str; 5] = ["rmse_h_m", "max_error_h_m", "rmse_late_h_m", "recovery_time_h_s", "recovered_h"];
+pub const LON_METRICS: [&str; 6] =
+    ["rmse_h_m", "max_error_h_m", "rmse_late_h_m", "recovery_time_h_s", "recovered_h", "max_transient_h_m"];
 /// The episode metrics of the lat task.
-pub const LAT_METRICS: [&str; 10] = [
+pub const LAT_METRICS: [&str; 12] = [
     "rmse_psi_deg",
     "max_error_psi_deg",
     "rmse_late_psi_deg",
     "recovery_time_psi_s",
     "recovered_psi",
+    "max_transient_psi_deg",
     "rmse_phi_deg",
     "max_error_phi_deg",
     "rmse_late_phi_deg",
     "recovery_time_phi_s",
     "recovered_phi",
+    "max_transient_phi_deg",
 ];
 
 impl FtcEnv {

@@ -491,7 +491,9 @@ impl Env for FtcEnv {
         let figs = self.figures();
         let metrics = figs
             .iter()
-            .flat_map(|f| [f.rmse, f.max_error, f.rmse_late, f.recovery_s, f64::from(u8::from(f.recovered))])
+            .flat_map(|f| {
+                [f.rmse, f.max_error, f.rmse_late, f.recovery_s, f64::from(u8::from(f.recovered)), f.max_transient]
+            })
             .collect();
         EpisodeInfo { success: Some(figs.iter().all(|f| f.recovered)), metrics }
     }

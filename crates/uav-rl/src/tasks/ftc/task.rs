@@ -60,14 +60,29 @@ fn preset(axis: Axis, algo: &str, name: &str) -> Setup<FtcConfig> {
     }
 }
 
-/// The settings set to fly the evaluation references under the fault scenario `spec`
-/// (`none`, `loe`, `rudder-stuck`, or `ACTUATOR:loe=E` / `ACTUATOR:stuck=DEG` joined by '+').
+/// The settings set to fly the fault scenario `spec` (`none`, `loe`, `rudder-stuck`, or
+/// `ACTUATOR:loe=E` / `ACTUATOR:stuck=DEG` joined by '+') on the evaluation references, or,
+/// with `@random` after it (`loe@random`), on references drawn per episode from
+/// `ftc.reference` as in training but from the evaluation's own seeds: the held-out check
+/// of a controller tuned on the one evaluation profile. `@evaluation` names the default.
 pub fn with_fault(config: &FtcConfig, spec: &str) -> Result<FtcConfig> {
-    let (mode, custom) = parse_scenario(spec)?;
+    let (faults, references) = spec.split_once('@').unwrap_or((spec, "evaluation"));
+    let profile = match references {
+        "evaluation" => ProfileKind::Evaluation,
+        "random" => ProfileKind::Random,
+        other => {
+            return Err(RlError::InvalidConfig {
+                key: "references".into(),
+                value: format!("{other:?}"),
+                accepted: "evaluation (the fixed profile of Figs. 5.3-5.6), random (drawn per episode)".into(),
+            });
+        }
+    };
+    let (mode, custom) = parse_scenario(faults)?;
     let mut cfg = config.clone();
     cfg.faults.mode = mode;
     cfg.faults.custom = custom;
-    cfg.reference.profile = ProfileKind::Evaluation;
+    cfg.reference.profile = profile;
     cfg.validate()?;
     Ok(cfg)
 }
@@ -123,7 +138,7 @@ macro_rules! ftc_task {
             const ALGOS: &'static [&'static str] = &["sac"];
             const PRESETS: &'static [&'static str] = &["tuned", "thesis"];
             /// Fault scenarios from 10 s on the evaluation references; any spec
-            /// [`with_fault`] accepts works too.
+            /// [`with_fault`] accepts works too (`loe@random`: on drawn references).
             const SCENARIOS: &'static [&'static str] = &["none", "loe", "rudder-stuck"];
             /// The evaluation references without a fault: the training references are
             /// random draws.
