@@ -24,3 +24,19 @@ def run_uav(uav_bin: str, *args: str) -> subprocess.CompletedProcess:
     p = subprocess.run([uav_bin, *args], capture_output=True, text=True)
     assert p.returncode == 0, f"uav {' '.join(args)} exited {p.returncode}:\n{p.stdout}\n{p.stderr}"
     return p
+
+
+def tiny_ftc_lat(out: Path, episodes: int = 1):
+    """A lateral FTC agent of `episodes` 300-step episodes (15 s) trained into `out`: enough
+    to check plumbing, not learning."""
+    import uav
+
+    return uav.train(
+        "ftc-lat",
+        "sac",
+        seed=0,
+        episodes=episodes,
+        config={"ftc.episode_steps": 300, "train.learning_starts": 100, "train.eval_every": 0,
+                "train.eval_episodes": 1, "train.checkpoint_every": 0},
+        out=out,
+    )

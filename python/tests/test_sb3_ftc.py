@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import uav
+from conftest import tiny_ftc_lat
 from uav import _uav
 from uav.sb3_ftc import agent_steps, evaluate, scenario_config
 
@@ -42,15 +43,7 @@ def test_scenarios_are_read_as_uav_eval_reads_them():
 
 
 def test_the_figures_are_those_uav_eval_reports_for_the_same_policy(tmp_path):
-    run = uav.train(
-        "ftc-lat",
-        "sac",
-        seed=0,
-        episodes=2,
-        config={"ftc.episode_steps": 300, "train.learning_starts": 100, "train.eval_every": 0,
-                "train.eval_episodes": 1, "train.checkpoint_every": 0},
-        out=tmp_path / "lat",
-    )
+    run = tiny_ftc_lat(tmp_path / "lat", episodes=2)
     policy = run.load_policy()
     cfg = tomllib.loads((run.run_dir / "config.toml").read_text())["ftc"]
     mine = evaluate(policy.act, "lat", "none", cfg)

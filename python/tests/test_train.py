@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import uav
-from conftest import run_uav
+from conftest import run_uav, tiny_ftc_lat
 from test_policy import TINY, TINY_CONFIG
 
 
@@ -138,3 +138,16 @@ def test_ctrl_c_stops_with_a_checkpoint(tmp_path):
     assert latest == f"step_{steps:010d}.ckpt"
     assert (out / "checkpoints" / latest).is_file()
     assert (out / "policy.safetensors").is_file()
+
+
+def test_evaluate_takes_the_task_scenario(tmp_path):
+    run = tiny_ftc_lat(tmp_path / "lat")
+    fixed = uav.evaluate(run.run_dir, episodes=2, seed=1000000, scenario="loe")
+    drawn = uav.evaluate(run.run_dir, episodes=2, seed=1000000, scenario="loe@random")
+    assert (fixed["scenario"], drawn["scenario"]) == ("loe", "loe@random")
+    # The evaluation references are the same every episode; drawn ones are not.
+    assert fixed["returns"][0] == fixed["returns"][1]
+    assert drawn["returns"][0] != drawn["returns"][1]
+    assert drawn == uav.evaluate(run.run_dir, episodes=2, seed=1000000, scenario="loe@random")
+    with pytest.raises(uav.ConfigError, match="references"):
+        uav.evaluate(run.run_dir, episodes=1, scenario="loe@wild")

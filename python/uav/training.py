@@ -159,6 +159,11 @@ def resume(run_dir: str | Path, progress: bool = False) -> Run:
     return _guarded(_uav.resume_run, str(run_dir), progress=progress)
 
 
-def evaluate(run_dir: str | Path, episodes: int = 10, seed: int = 0) -> dict[str, Any]:
-    """The deterministic evaluation of a run's policy, as ``uav eval RUN --json``."""
-    return _uav.eval_run(str(run_dir), episodes=episodes, seed=seed)
+def evaluate(
+    run_dir: str | Path, episodes: int = 10, seed: int = 0, scenario: str | None = None
+) -> dict[str, Any]:
+    """The deterministic evaluation of a run's policy, as ``uav eval RUN --scenario SCENARIO
+    --json``: ``scenario`` is one of the task's (``curve``, ``scenario-2``, ``loe``,
+    ``loe@random`` for a fault-tolerant run on drawn references, ...) or ``None`` for its
+    default."""
+    return _uav.eval_run(str(run_dir), episodes=episodes, seed=seed, scenario=scenario)

@@ -103,11 +103,18 @@ pub fn resume_run(py: Python<'_>, run_dir: PathBuf, progress: bool) -> PyResult<
     summary(py, &s)
 }
 
-/// Evaluates the policy of a run directory (as `uav eval RUN --json`).
+/// Evaluates the policy of a run directory (as `uav eval RUN --scenario S --json`; `None`:
+/// the task's default scenario).
 #[pyfunction]
-#[pyo3(signature = (run_dir, episodes = 10, seed = 0))]
-pub fn eval_run(py: Python<'_>, run_dir: PathBuf, episodes: u32, seed: u64) -> PyResult<Bound<'_, PyAny>> {
-    let opts = EvalOptions { episodes: Some(episodes), seed, ..EvalOptions::default() };
+#[pyo3(signature = (run_dir, episodes = 10, seed = 0, scenario = None))]
+pub fn eval_run(
+    py: Python<'_>,
+    run_dir: PathBuf,
+    episodes: u32,
+    seed: u64,
+    scenario: Option<String>,
+) -> PyResult<Bound<'_, PyAny>> {
+    let opts = EvalOptions { episodes: Some(episodes), seed, scenario, ..EvalOptions::default() };
     let s = py.detach(|| eval::evaluate(&run_dir, &opts)).map_err(run_err)?;
     summary(py, &s)
 }

@@ -43,13 +43,18 @@ pub struct ObservationConfig {
     pub pitch_deg: f64,
     /// Pitch rate (deg/s). Default 20.
     pub pitch_rate_deg_s: f64,
-    /// Heading, bank and their references (deg). Default 45.
+    /// Heading, bank and their references (deg). Default 90 (45 in the thesis-literal
+    /// setting). Every entry is clipped to `[-1, 1]`, so beyond this the agent cannot tell one
+    /// bank from another: with 45° a hard turn past 45° left it blind to how far it had
+    /// rolled, and on drawn references the lateral agent rolled over in some episodes without
+    /// a fault (see the README's FTC section for the measured effect).
     pub angle_deg: f64,
     /// Heading and bank errors (deg). Default 5 (20 in the thesis-literal setting): with 20°
     /// a 1° error moved the input by 0.05 and the learnt heading hold kept a steady error
     /// of 1-2°.
     pub angle_error_deg: f64,
-    /// Roll rate (deg/s). Default 30.
+    /// Roll rate (deg/s). Default 60 (30 in the thesis-literal setting): the roll rates of
+    /// the steep turns on drawn references exceed 30 deg/s, where the clipped entry hid them.
     pub roll_rate_deg_s: f64,
     /// Yaw rate (deg/s). Default 10.
     pub yaw_rate_deg_s: f64,
@@ -75,9 +80,9 @@ impl Default for ObservationConfig {
             climb_rate_m_s: 20.0,
             pitch_deg: 20.0,
             pitch_rate_deg_s: 20.0,
-            angle_deg: 45.0,
+            angle_deg: 90.0,
             angle_error_deg: 5.0,
-            roll_rate_deg_s: 30.0,
+            roll_rate_deg_s: 60.0,
             yaw_rate_deg_s: 10.0,
             sideslip_deg: 10.0,
             climb_rate_reference: true,
