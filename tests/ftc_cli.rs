@@ -131,6 +131,9 @@ fn bad_input_exits_2_with_a_clear_message() {
     fails_with(&["eval", s(&dir), "--fault", "flap:stuck=5"], &["\"flap\"", "no such actuator", "aileron"]);
     fails_with(&["eval", s(&dir), "--fault", "rudder:loe=2"], &["bad value", "[0, 1]"]);
     fails_with(&["eval", s(&dir), "--fault", "loe", "--references", "wild"], &["--references", "\"wild\"", "evaluation", "random"]);
+    let pendulum = scratch("bad_refs_pendulum");
+    ok(&["train", "pendulum", "--steps", "300", "--out", s(&pendulum), "--set", "train.learning_starts=100"]);
+    fails_with(&["eval", s(&pendulum), "--references", "random"], &["--references", "pendulum", "ftc-lat"]);
     fails_with(&["train", "pendulum", "--robust-terms", "false"], &["--robust-terms", "ftc-lon", "pendulum"]);
     fails_with(
         &["train", "ftc", "--set", "ftc.faults.custom=[{actuator = \"flap\", kind = \"stuck\", value = 1.0}]"],

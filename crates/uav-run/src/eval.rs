@@ -241,6 +241,11 @@ pub fn scenario_settings<T: Task>(config: &RunConfig, scenario: Option<&str>) ->
             // The flag is the part of the scenario the task names (`--fault`, `--platform`).
             let c = T::scenario(&base, name).map_err(|e| match &e {
                 RlError::InvalidConfig { key, .. } if key != "scenario" => RunError::usage(format!("--{key}: {e}")),
+                // `FAULT@REFS` is how `--references` reaches the fault-tolerant tasks.
+                _ if name.contains('@') => RunError::usage(format!(
+                    "--references: task {} has no drawn references (only the fault-tolerant tasks ftc-lon and ftc-lat do)",
+                    T::NAME
+                )),
                 _ => RunError::usage(format!("--scenario: {e}")),
             })?;
             Ok((c, Some(name.to_string())))
