@@ -108,8 +108,8 @@ impl Default for FtcConfig {
 impl FtcConfig {
     /// The thesis-literal setting (preset `thesis`): the defaults with the agents acting at
     /// every step, the observation's error scales at 20° and 20 m, its bank and roll-rate
-    /// scales at 45° and 30 deg/s and without the altitude reference's rate (5.18 as printed), every error weight 1 and 100 healthy episodes
-    /// (of the preset's 200).
+    /// scales at 45° and 30 deg/s and without the altitude reference's rate (5.18 as
+    /// printed), every error weight 1 and 100 healthy episodes (of the preset's 200).
     pub fn thesis() -> Self {
         let mut c = Self { action_repeat: 1, ..Self::default() };
         c.observation.angle_error_deg = 20.0;
