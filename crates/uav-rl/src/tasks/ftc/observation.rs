@@ -125,6 +125,18 @@ pub fn norm(v: f64, scale: f64) -> f32 {
     if x.is_nan() { 0.0 } else { x.clamp(-1.0, 1.0) as f32 }
 }
 
+/// Writes the entries that are present (`Some`) to the front of `out`, in order: the
+/// optional ones drop out without a gap.
+fn write_entries<const N: usize>(out: &mut [f32], entries: [Option<f32>; N]) {
+    let mut slots = out.iter_mut();
+    for v in entries.into_iter().flatten() {
+        match slots.next() {
+            Some(slot) => *slot = v,
+            None => panic!("an observation buffer shorter than the observation"),
+        }
+    }
+}
+
 /// What the longitudinal agent observes, in physical units (m, rad, rad/s, m/s).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LonObservation {
@@ -155,21 +167,19 @@ impl LonObservation {
     /// Writes the normalised entries; `eta_bound` normalises `η_e`.
     pub fn write(&self, c: &ObservationConfig, robust: bool, eta_bound: f64, out: &mut [f32]) {
         let d = f64::to_radians;
-        let mut v = vec![
-            norm(self.h_ref, c.altitude_m),
-            norm(self.h, c.altitude_m),
-            norm(self.q, d(c.pitch_rate_deg_s)),
-            norm(self.e_h, c.altitude_error_m),
-        ];
-        if robust {
-            v.push(norm(self.eta_e, eta_bound));
-        }
-        v.push(norm(self.theta, d(c.pitch_deg)));
-        v.push(norm(self.climb, c.climb_rate_m_s));
-        if c.climb_rate_reference {
-            v.push(norm(self.climb_ref, c.climb_rate_m_s));
-        }
-        out[..v.len()].copy_from_slice(&v);
+        write_entries(
+            out,
+            [
+                Some(norm(self.h_ref, c.altitude_m)),
+                Some(norm(self.h, c.altitude_m)),
+                Some(norm(self.q, d(c.pitch_rate_deg_s))),
+                Some(norm(self.e_h, c.altitude_error_m)),
+                robust.then(|| norm(self.eta_e, eta_bound)),
+                Some(norm(self.theta, d(c.pitch_deg))),
+                Some(norm(self.climb, c.climb_rate_m_s)),
+                c.climb_rate_reference.then(|| norm(self.climb_ref, c.climb_rate_m_s)),
+            ],
+        );
     }
 }
 
@@ -210,22 +220,22 @@ impl LatObservation {
     pub fn write(&self, c: &ObservationConfig, robust: bool, eta_bound: f64, eta_a_bound: f64, out: &mut [f32]) {
         let d = f64::to_radians;
         let (a, e) = (d(c.angle_deg), d(c.angle_error_deg));
-        let mut v = vec![
-            norm(self.psi_ref, a),
-            norm(self.phi_ref, a),
-            norm(self.psi, a),
-            norm(self.phi, a),
-            norm(self.p, d(c.roll_rate_deg_s)),
-            norm(self.r, d(c.yaw_rate_deg_s)),
-            norm(self.e_psi, e),
-            norm(self.e_phi, e),
-        ];
-        if robust {
-            v.push(norm(self.eta_a, eta_a_bound));
-            v.push(norm(self.eta_r, eta_bound));
-        }
-        v.push(norm(self.beta, d(c.sideslip_deg)));
-        out[..v.len()].copy_from_slice(&v);
+        write_entries(
+            out,
+            [
+                Some(norm(self.psi_ref, a)),
+                Some(norm(self.phi_ref, a)),
+                Some(norm(self.psi, a)),
+                Some(norm(self.phi, a)),
+                Some(norm(self.p, d(c.roll_rate_deg_s))),
+                Some(norm(self.r, d(c.yaw_rate_deg_s))),
+                Some(norm(self.e_psi, e)),
+                Some(norm(self.e_phi, e)),
+                robust.then(|| norm(self.eta_a, eta_a_bound)),
+                robust.then(|| norm(self.eta_r, eta_bound)),
+                Some(norm(self.beta, d(c.sideslip_deg))),
+            ],
+        );
     }
 }
 
