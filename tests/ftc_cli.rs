@@ -98,7 +98,16 @@ fn eval_prints_every_channel_for_sac_and_pid() {
         serde_json::from_str::<serde_json::Value>(&out).unwrap()
     };
     let v = drawn("1000000");
-    assert_eq!(v["scenario"], "loe@random");
+    assert_eq!((&v["scenario"], &v["seed"]), (&serde_json::json!("loe@random"), &serde_json::json!(1000000)));
+    // However it is spelt, a drawn scenario flies 20 episodes from seed 1000000 by default.
+    let lat = dir.join("lat");
+    for spelt in [&["--fault", "loe", "--references", "random"][..], &["--scenario", "loe@random"][..]] {
+        let mut args = vec!["eval", s(&lat), "--json", "--no-log"];
+        args.extend_from_slice(spelt);
+        let d: serde_json::Value = serde_json::from_str(&ok(&args)).unwrap();
+        assert_eq!(d["returns"], v["returns"], "{spelt:?}");
+        assert_eq!(d["seed"], 1000000, "{spelt:?}");
+    }
     let returns = v["returns"].as_array().unwrap();
     assert_eq!(returns.len(), 20);
     assert!(returns.iter().any(|r| *r != returns[0]), "{returns:?}");
@@ -131,9 +140,11 @@ fn bad_input_exits_2_with_a_clear_message() {
     fails_with(&["eval", s(&dir), "--fault", "flap:stuck=5"], &["\"flap\"", "no such actuator", "aileron"]);
     fails_with(&["eval", s(&dir), "--fault", "rudder:loe=2"], &["bad value", "[0, 1]"]);
     fails_with(&["eval", s(&dir), "--fault", "loe", "--references", "wild"], &["--references", "\"wild\"", "evaluation", "random"]);
+    fails_with(&["eval", s(&dir), "--scenario", "loe@random", "--references", "evaluation"], &["'--references'", "loe@random"]);
     let pendulum = scratch("bad_refs_pendulum");
     ok(&["train", "pendulum", "--steps", "300", "--out", s(&pendulum), "--set", "train.learning_starts=100"]);
     fails_with(&["eval", s(&pendulum), "--references", "random"], &["--references", "pendulum", "ftc-lat"]);
+    fails_with(&["eval", s(&pendulum), "--references", "evaluation"], &["--references", "no references to choose"]);
     fails_with(&["train", "pendulum", "--robust-terms", "false"], &["--robust-terms", "ftc-lon", "pendulum"]);
     fails_with(
         &["train", "ftc", "--set", "ftc.faults.custom=[{actuator = \"flap\", kind = \"stuck\", value = 1.0}]"],

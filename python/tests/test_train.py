@@ -149,5 +149,10 @@ def test_evaluate_takes_the_task_scenario(tmp_path):
     assert fixed["returns"][0] == fixed["returns"][1]
     assert drawn["returns"][0] != drawn["returns"][1]
     assert drawn == uav.evaluate(run.run_dir, episodes=2, seed=1000000, scenario="loe@random")
+    # The defaults are the command's: the task's one episode, and 20 drawn ones from 1e6.
+    assert uav.evaluate(run.run_dir, scenario="loe")["episodes"] == 1
+    held_out = uav.evaluate(run.run_dir, scenario="loe@random")
+    assert (held_out["episodes"], held_out["seed"]) == (20, 1000000)
+    assert held_out["returns"][:2] == drawn["returns"]
     with pytest.raises(uav.ConfigError, match="references"):
         uav.evaluate(run.run_dir, episodes=1, scenario="loe@wild")

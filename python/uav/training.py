@@ -160,10 +160,12 @@ def resume(run_dir: str | Path, progress: bool = False) -> Run:
 
 
 def evaluate(
-    run_dir: str | Path, episodes: int = 10, seed: int = 0, scenario: str | None = None
+    run_dir: str | Path, episodes: int | None = None, seed: int | None = None, scenario: str | None = None
 ) -> dict[str, Any]:
     """The deterministic evaluation of a run's policy, as ``uav eval RUN --scenario SCENARIO
     --json``: ``scenario`` is one of the task's (``curve``, ``scenario-2``, ``loe``,
     ``loe@random`` for a fault-tolerant run on drawn references, ...) or ``None`` for its
-    default."""
+    default. ``None`` for ``episodes`` and ``seed`` takes the command's defaults: the task's
+    episodes (10; landing 100; fault-tolerant 1) from seed 0, and for drawn references 20
+    episodes from seed 1,000,000, which no training draws from."""
     return _uav.eval_run(str(run_dir), episodes=episodes, seed=seed, scenario=scenario)

@@ -103,18 +103,20 @@ pub fn resume_run(py: Python<'_>, run_dir: PathBuf, progress: bool) -> PyResult<
     summary(py, &s)
 }
 
-/// Evaluates the policy of a run directory (as `uav eval RUN --scenario S --json`; `None`:
-/// the task's default scenario).
+/// Evaluates the policy of a run directory (as `uav eval RUN --scenario S --json`): `None`
+/// takes the command's defaults (the task's scenario and episodes, seed 0; 20 episodes from
+/// seed 1,000,000 for drawn references).
 #[pyfunction]
-#[pyo3(signature = (run_dir, episodes = 10, seed = 0, scenario = None))]
+#[pyo3(signature = (run_dir, episodes = None, seed = None, scenario = None))]
 pub fn eval_run(
     py: Python<'_>,
     run_dir: PathBuf,
-    episodes: u32,
-    seed: u64,
+    episodes: Option<u32>,
+    seed: Option<u64>,
     scenario: Option<String>,
 ) -> PyResult<Bound<'_, PyAny>> {
-    let opts = EvalOptions { episodes: Some(episodes), seed, scenario, ..EvalOptions::default() };
+    let seed = seed.unwrap_or_else(|| eval::default_seed(scenario.as_deref()));
+    let opts = EvalOptions { episodes, seed, scenario, ..EvalOptions::default() };
     let s = py.detach(|| eval::evaluate(&run_dir, &opts)).map_err(run_err)?;
     summary(py, &s)
 }

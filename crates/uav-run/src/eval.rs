@@ -33,10 +33,31 @@ pub enum Baselines {
     Named(Vec<String>),
 }
 
+/// Episodes of a scenario whose references are drawn per episode (`loe@random`) when none
+/// are asked: a held-out check needs more than one draw.
+pub const DRAWN_EPISODES: u32 = 20;
+/// The first seed of such a scenario when none is asked: away from every training seed (a
+/// run draws from its own seed, 0, 1, ...) and from the trainer's evaluations (1e9), so
+/// that the references are ones no training saw.
+pub const DRAWN_SEED: u64 = 1_000_000;
+
+/// Whether `scenario` draws its references per episode (the fault-tolerant tasks'
+/// `FAULT@random`).
+pub fn draws_references(scenario: Option<&str>) -> bool {
+    scenario.is_some_and(|s| s.ends_with("@random"))
+}
+
+/// The seed an evaluation of `scenario` starts from when none is asked: [`DRAWN_SEED`] for
+/// drawn references, otherwise 0.
+pub fn default_seed(scenario: Option<&str>) -> u64 {
+    if draws_references(scenario) { DRAWN_SEED } else { 0 }
+}
+
 /// What `uav eval` is asked.
 #[derive(Debug, Clone, Default)]
 pub struct EvalOptions {
-    /// Episodes to fly (>= 1); `None`: the task's default (10; landing 100; ftc 1).
+    /// Episodes to fly (>= 1); `None`: the task's default (10; landing 100; ftc 1;
+    /// [`DRAWN_EPISODES`] for drawn references).
     pub episodes: Option<u32>,
     /// Seed of the first episode; episode `i` uses `seed + i`.
     pub seed: u64,
@@ -243,7 +264,7 @@ pub fn scenario_settings<T: Task>(config: &RunConfig, scenario: Option<&str>) ->
                 RlError::InvalidConfig { key, .. } if key != "scenario" => RunError::usage(format!("--{key}: {e}")),
                 // `FAULT@REFS` is how `--references` reaches the fault-tolerant tasks.
                 _ if name.contains('@') => RunError::usage(format!(
-                    "--references: task {} has no drawn references (only the fault-tolerant tasks ftc-lon and ftc-lat do)",
+                    "--references: task {} has no references to choose (only the fault-tolerant tasks ftc-lon and ftc-lat fly the evaluation profile or drawn ones)",
                     T::NAME
                 )),
                 _ => RunError::usage(format!("--scenario: {e}")),
@@ -278,7 +299,8 @@ impl TaskVisitor for Evaluate<'_> {
         let (settings, scenario) = scenario_settings::<T>(config, opts.scenario.as_deref())?;
         let mut env = T::build(&settings, opts.seed).map_err(|e| RunError::from(e).as_usage())?;
         check_policy(policy, &config.task, &env, dir)?;
-        let episodes = opts.episodes.unwrap_or(T::EVAL_EPISODES);
+        let default = if draws_references(scenario.as_deref()) { DRAWN_EPISODES } else { T::EVAL_EPISODES };
+        let episodes = opts.episodes.unwrap_or(default);
         let names = env.episode_metric_names();
         let baselines: Vec<String> = match &opts.baselines {
             Baselines::All => T::BASELINES.iter().map(|s| s.to_string()).collect(),

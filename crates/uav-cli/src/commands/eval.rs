@@ -33,14 +33,15 @@ pub struct EvalArgs {
     /// Episodes to fly per controller (default: the task's, 10; landing 100; ftc 1).
     #[arg(long, allow_negative_numbers = true)]
     episodes: Option<i64>,
-    /// Seed of the first episode (episode i uses seed + i).
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
-    seed: u64,
+    /// Seed of the first episode (episode i uses seed + i). Default 0, or 1000000 for drawn
+    /// references (--references random): seeds no training draws from.
+    #[arg(long, allow_negative_numbers = true)]
+    seed: Option<u64>,
     /// The task's evaluation scenario (path-following: training, curve, complex;
     /// formation: curriculum, case-1, case-2, case-3, scenario-1, scenario-2; landing:
     /// both, shuttle, circle, each also -real; ftc: none, loe, rudder-stuck or
-    /// ACTUATOR:loe=E / ACTUATOR:stuck=DEG joined by '+'). Default: the task's, or the
-    /// run's own settings.
+    /// ACTUATOR:loe=E / ACTUATOR:stuck=DEG joined by '+', each also @random for drawn
+    /// references, as --references random). Default: the task's, or the run's own settings.
     #[arg(long)]
     scenario: Option<String>,
     /// The fault-tolerant controllers' fault from 10 s (the same as --scenario).
@@ -48,7 +49,8 @@ pub struct EvalArgs {
     fault: Option<String>,
     /// Fault-tolerant runs: the references flown, evaluation (the default: the fixed profile
     /// of Figs. 5.3-5.6) or random (drawn per episode as in training, from the evaluation's
-    /// seeds: references the controllers were not tuned on; 20 episodes unless --episodes).
+    /// seeds: references the controllers were not tuned on; 20 episodes from seed 1000000
+    /// unless --episodes and --seed say otherwise).
     #[arg(long, value_name = "REFS", conflicts_with_all = ["platform", "model"])]
     references: Option<String>,
     /// Landing runs: the platform motion, shuttle, circle or both (default both).
@@ -91,7 +93,6 @@ pub fn run(args: EvalArgs) -> Result<()> {
         (_, Some(n)) => ("--trials", Some(n)),
         _ => ("--episodes", None),
     };
-    let drawn = args.references.as_deref() == Some("random");
     let episodes = episodes
         .map(|n| {
             u32::try_from(n).ok().filter(|n| (1..=1_000_000).contains(n)).ok_or_else(|| {
@@ -100,14 +101,19 @@ pub fn run(args: EvalArgs) -> Result<()> {
                 ))
             })
         })
-        .transpose()?
-        .or(drawn.then_some(20));
+        .transpose()?;
     let scenario = match (&args.platform, &args.model) {
         (None, None) => {
             let named = args.scenario.clone().or(args.fault.clone());
-            match &args.references {
-                Some(r) => Some(format!("{}@{r}", named.as_deref().unwrap_or("none"))),
-                None => named,
+            match (&args.references, named.as_deref().and_then(|n| n.split_once('@'))) {
+                (Some(_), Some(_)) => {
+                    return Err(RunError::usage(format!(
+                        "'--references' cannot be used with a scenario that names its references ({:?}): give one of them",
+                        named.unwrap_or_default()
+                    )));
+                }
+                (Some(r), None) => Some(format!("{}@{r}", named.as_deref().unwrap_or("none"))),
+                (None, _) => named,
             }
         }
         (p, m) => Some(format!("{}-{}", p.as_deref().unwrap_or("both"), m.as_deref().unwrap_or("sim"))),
@@ -119,7 +125,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
     };
     let opts = EvalOptions {
         episodes,
-        seed: args.seed,
+        seed: args.seed.unwrap_or_else(|| eval::default_seed(scenario.as_deref())),
         scenario,
         baselines,
         trace: args.trace.clone(),
@@ -154,7 +160,7 @@ fn planner(args: &EvalArgs) -> Result<()> {
     let opts = uav_run::planner::PlannerEvalOptions {
         family: uav_run::planner::family(&args.family)?,
         count: usize::try_from(args.count).unwrap_or(0),
-        seed: args.seed,
+        seed: args.seed.unwrap_or(0),
         planners: args.planners.as_deref().map(uav_run::planner::planner_list).transpose()?,
         threads: uav_run::parallel::default_jobs(),
     };

@@ -46,11 +46,11 @@ pub fn scenarios(config: &FtcConfig) -> Vec<String> {
 /// The held-out scenarios: references drawn per episode (as in training, from seeds no
 /// training draws from), no fault and loss of effectiveness.
 pub const HELD_OUT: [&str; 2] = ["none@random", "loe@random"];
-/// Episodes per controller of each held-out scenario.
-pub const HELD_OUT_EPISODES: u32 = 20;
-/// The seed of the first held-out episode: far from the training seeds (0, 1, ...) and the
-/// trainer's evaluation seed (1e9).
-pub const HELD_OUT_SEED: u64 = 1_000_000;
+/// Episodes per controller of each held-out scenario (`uav eval`'s default for them).
+pub const HELD_OUT_EPISODES: u32 = crate::eval::DRAWN_EPISODES;
+/// The seed of the first held-out episode (`uav eval`'s default for them): far from the
+/// training seeds (0, 1, ...) and the trainer's evaluation seed (1e9).
+pub const HELD_OUT_SEED: u64 = crate::eval::DRAWN_SEED;
 
 /// One axis flown over an episode: time, references, measurements and applied surfaces per
 /// step, and its figures.
@@ -430,10 +430,11 @@ pub fn reproduce(o: &Options) -> Result<Report> {
                 if with_pid {
                     pid = f.pop();
                 }
-                let rows_of = |r: Vec<ChannelRow>, seed| {
-                    r.into_iter().map(move |row| ScenarioRow { scenario: scenario.to_string(), seed, row })
-                };
-                rows.extend(rows_of(f.remove(0), Some(seed)));
+                rows.extend(f.remove(0).into_iter().map(|row| ScenarioRow {
+                    scenario: scenario.to_string(),
+                    seed: Some(seed),
+                    row,
+                }));
             }
         }
         let pid = pid.ok_or_else(|| RunError::failed("internal: no PID flight"))?;
