@@ -19,17 +19,14 @@ fn s(p: &Path) -> &str {
 const COMMON: [&str; 6] =
     ["--set", "train.checkpoint_every=400", "--set", "train.eval_every=400", "--set", "train.eval_episodes=2"];
 
+/// `uav sweep` of DDPG on Pendulum over `seeds` for `steps` steps, the arguments to follow.
+fn ddpg_sweep<'a>(seeds: &'a str, steps: &'a str) -> Vec<&'a str> {
+    vec!["sweep", "--task", "pendulum", "--algo", "ddpg", "--seeds", seeds, "--steps", steps]
+}
+
 fn sweep(out: &Path) -> std::process::Output {
-    let mut args = vec![
-        "sweep",
-        "--task",
-        "pendulum",
-        "--algo",
-        "ddpg",
-        "--seeds",
-        "0..2",
-        "--steps",
-        "800",
+    let mut args = ddpg_sweep("0..2", "800");
+    args.extend_from_slice(&[
         "--set",
         "train.batch_size=16,32",
         "--set",
@@ -38,7 +35,7 @@ fn sweep(out: &Path) -> std::process::Output {
         "2",
         "--out",
         s(out),
-    ];
+    ]);
     args.extend_from_slice(&COMMON);
     common::uav(&args)
 }
@@ -124,24 +121,9 @@ fn bad_axes_exit_2() {
 fn a_stopped_sweep_exits_130_and_says_what_is_unfinished() {
     use std::time::{Duration, Instant};
     let out = scratch("stopped");
-    let child = common::spawn(&[
-        "sweep",
-        "--task",
-        "pendulum",
-        "--algo",
-        "ddpg",
-        "--seeds",
-        "0",
-        "--steps",
-        "100000000",
-        "--set",
-        "train.eval_every=0",
-        "--jobs",
-        "1",
-        "--quiet",
-        "--out",
-        s(&out),
-    ]);
+    let mut args = ddpg_sweep("0", "100000000");
+    args.extend_from_slice(&["--set", "train.eval_every=0", "--jobs", "1", "--quiet", "--out", s(&out)]);
+    let child = common::spawn(&args);
     let status = out.join("train.eval_every=0__seed0").join("status.json");
     let t0 = Instant::now();
     while !std::fs::read_to_string(&status).is_ok_and(|s| s.contains("running")) {

@@ -47,6 +47,18 @@ pub fn draws_references(scenario: Option<&str>) -> bool {
     scenario.is_some_and(|s| s.ends_with("@random"))
 }
 
+/// The scenario `named` (the task's default, `none`, when not named) on the references
+/// `references` (`random`, `evaluation`): `FAULT@REFS`, what `uav eval --references` asks.
+/// A scenario that already names its references (`loe@random`) is refused.
+pub fn with_references(named: Option<&str>, references: &str) -> Result<String> {
+    match named {
+        Some(n) if n.contains('@') => Err(RunError::usage(format!(
+            "'--references' cannot be used with a scenario that names its references ({n:?}): give one of them"
+        ))),
+        n => Ok(format!("{}@{references}", n.unwrap_or("none"))),
+    }
+}
+
 /// The seed an evaluation of `scenario` starts from when none is asked: [`DRAWN_SEED`] for
 /// drawn references, otherwise 0.
 pub fn default_seed(scenario: Option<&str>) -> u64 {

@@ -105,15 +105,9 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let scenario = match (&args.platform, &args.model) {
         (None, None) => {
             let named = args.scenario.clone().or(args.fault.clone());
-            match (&args.references, named.as_deref().and_then(|n| n.split_once('@'))) {
-                (Some(_), Some(_)) => {
-                    return Err(RunError::usage(format!(
-                        "'--references' cannot be used with a scenario that names its references ({:?}): give one of them",
-                        named.unwrap_or_default()
-                    )));
-                }
-                (Some(r), None) => Some(format!("{}@{r}", named.as_deref().unwrap_or("none"))),
-                (None, _) => named,
+            match &args.references {
+                Some(r) => Some(eval::with_references(named.as_deref(), r)?),
+                None => named,
             }
         }
         (p, m) => Some(format!("{}-{}", p.as_deref().unwrap_or("both"), m.as_deref().unwrap_or("sim"))),

@@ -64,9 +64,6 @@ pub struct AxisFlight {
     pub meas: Vec<[f64; 2]>,
     /// Applied surfaces (deg): lon `[δe, throttle]`, lat `[δa, δr]`.
     pub surfaces: Vec<[f64; 2]>,
-    /// Tracking errors as the environment computes them: lon `[E_h, 0]` (m), lat
-    /// `[E_ψ, E_φ]` (deg, `E_ψ` wrapped).
-    pub errors: Vec<[f64; 2]>,
     /// The episode's figures per channel (lon `h`; lat `ψ`, `φ`), as the environment's
     /// episode metrics give them (six per channel).
     pub figures: Vec<ChannelFigures>,
@@ -83,24 +80,18 @@ impl AxisFlight {
         let zeros = |n: usize| vec![0.0; n];
         let t = c("time_s");
         let n = t.len();
-        let (refs, meas, surfaces, errors) = if lat {
+        let (refs, meas, surfaces) = if lat {
             (
                 pairs(d("psi_ref_rad"), d("phi_ref_rad")),
                 pairs(d("psi_rad"), d("phi_rad")),
                 pairs(d("aileron_rad"), d("rudder_rad")),
-                pairs(d("error_psi_rad"), d("error_phi_rad")),
             )
         } else {
-            (
-                pairs(c("h_ref_m"), zeros(n)),
-                pairs(c("h_m"), zeros(n)),
-                pairs(d("elevator_rad"), c("throttle")),
-                pairs(c("error_h_m"), zeros(n)),
-            )
+            (pairs(c("h_ref_m"), zeros(n)), pairs(c("h_m"), zeros(n)), pairs(d("elevator_rad"), c("throttle")))
         };
         let first = flown.episodes.first().ok_or_else(|| RunError::failed("internal: no episode"))?;
         let figures = figures(&first.info.metrics);
-        Ok(AxisFlight { t, refs, meas, surfaces, errors, figures })
+        Ok(AxisFlight { t, refs, meas, surfaces, figures })
     }
 }
 
@@ -162,28 +153,40 @@ pub struct Flight {
 impl Flight {
     /// The rows of `ψ`, `φ`, `h`.
     pub fn rows(&self, cfg: &FtcConfig) -> Vec<ChannelRow> {
-        let row = |name: &str, unit: &str, a: &AxisFlight, i: usize, band: f64| {
-            let f = a.figures[i];
-            ChannelRow {
-                channel: name.into(),
-                unit: unit.into(),
-                controller: self.controller.clone(),
-                episodes: 1,
-                rmse: f.rmse,
-                max_error: f.max_error,
-                max_after_fault: f.max_transient,
-                rmse_late: f.rmse_late,
-                recovery_s: f.recovery_s,
-                recovered: f.recovered,
-                recovered_share: f64::from(u8::from(f.recovered)),
-                band,
-            }
-        };
-        vec![
-            row("psi", "deg", &self.lat, 0, cfg.recovery_band_angle_deg),
-            row("phi", "deg", &self.lat, 1, cfg.recovery_band_bank_deg),
-            row("h", "m", &self.lon, 0, cfg.recovery_band_altitude_m),
-        ]
+        let figures = [self.lat.figures[0], self.lat.figures[1], self.lon.figures[0]];
+        channels(cfg).iter().zip(figures).map(|(c, f)| ChannelRow::mean_of(&self.controller, c, &[f])).collect()
+    }
+}
+
+/// The report's channels in their order, `ψ`, `φ`, `h` (the lateral agent's two, then the
+/// longitudinal one's): name, unit, recovery band.
+fn channels(cfg: &FtcConfig) -> [(&'static str, &'static str, f64); 3] {
+    [
+        ("psi", "deg", cfg.recovery_band_angle_deg),
+        ("phi", "deg", cfg.recovery_band_bank_deg),
+        ("h", "m", cfg.recovery_band_altitude_m),
+    ]
+}
+
+impl ChannelRow {
+    /// The row of `controller` on `channel` (name, unit, band) from the figures of one or
+    /// more episodes, each figure their mean.
+    fn mean_of(controller: &str, &(channel, unit, band): &(&str, &str, f64), episodes: &[ChannelFigures]) -> Self {
+        let m = |f: &dyn Fn(&ChannelFigures) -> f64| crate::stats::mean(episodes.iter().map(f));
+        ChannelRow {
+            channel: channel.into(),
+            unit: unit.into(),
+            controller: controller.into(),
+            episodes: episodes.len() as u32,
+            rmse: m(&|f| f.rmse),
+            max_error: m(&|f| f.max_error),
+            max_after_fault: m(&|f| f.max_transient),
+            rmse_late: m(&|f| f.rmse_late),
+            recovery_s: m(&|f| f.recovery_s),
+            recovered: episodes.iter().all(|f| f.recovered),
+            recovered_share: m(&|f| f64::from(u8::from(f.recovered))),
+            band,
+        }
     }
 }
 
@@ -241,25 +244,42 @@ impl super::Report for Report {
     }
 }
 
-/// Flies both agents of the ftc group `dir` on fault scenario `fault`, and, when
-/// `with_pid`, the PID on the same references; `label` names the agents' flight.
-fn fly(dir: &std::path::Path, fault: &str, label: &str, with_pid: bool) -> Result<Vec<Flight>> {
+/// Flies both agents of the ftc group `dir` on fault scenario `scenario` from `seed` on, and,
+/// when `with_pid`, the PID on the same references; per controller (`label` for the
+/// agents), its longitudinal and lateral flights.
+fn fly_agents(
+    dir: &std::path::Path,
+    scenario: &str,
+    label: &str,
+    with_pid: bool,
+    opts: EvalOptions,
+) -> Result<Vec<(String, Flown, Flown)>> {
     let opts = EvalOptions {
-        episodes: Some(1),
-        seed: 0,
-        scenario: Some(fault.into()),
+        scenario: Some(scenario.into()),
         baselines: if with_pid { Baselines::Named(vec!["pid".into()]) } else { Baselines::None },
         no_log: true,
-        keep_steps: true,
-        ..EvalOptions::default()
+        ..opts
     };
     let lon = crate::eval::fly_run(&dir.join("lon"), &opts)?.controllers;
     let lat = crate::eval::fly_run(&dir.join("lat"), &opts)?.controllers;
-    lon.iter()
-        .zip(&lat)
+    Ok(lon
+        .into_iter()
+        .zip(lat)
         .map(|(o, a)| {
             let controller = if o.controller == "policy" { label.to_string() } else { o.controller.clone() };
-            Ok(Flight { controller, lon: AxisFlight::of(false, o)?, lat: AxisFlight::of(true, a)? })
+            (controller, o, a)
+        })
+        .collect())
+}
+
+/// One episode of the evaluation references under `fault`, every step kept (see
+/// [`fly_agents`]).
+fn fly(dir: &std::path::Path, fault: &str, label: &str, with_pid: bool) -> Result<Vec<Flight>> {
+    let opts = EvalOptions { episodes: Some(1), seed: 0, keep_steps: true, ..EvalOptions::default() };
+    fly_agents(dir, fault, label, with_pid, opts)?
+        .into_iter()
+        .map(|(controller, o, a)| {
+            Ok(Flight { controller, lon: AxisFlight::of(false, &o)?, lat: AxisFlight::of(true, &a)? })
         })
         .collect()
 }
@@ -281,25 +301,11 @@ fn fly_held_out(
     with_pid: bool,
     cfg: &FtcConfig,
 ) -> Result<Vec<Vec<ChannelRow>>> {
-    let opts = EvalOptions {
-        episodes: Some(HELD_OUT_EPISODES),
-        seed: HELD_OUT_SEED,
-        scenario: Some(scenario.into()),
-        baselines: if with_pid { Baselines::Named(vec!["pid".into()]) } else { Baselines::None },
-        no_log: true,
-        ..EvalOptions::default()
-    };
-    let lon = crate::eval::fly_run(&dir.join("lon"), &opts)?.controllers;
-    let lat = crate::eval::fly_run(&dir.join("lat"), &opts)?.controllers;
-    let channels = [
-        ("psi", "deg", cfg.recovery_band_angle_deg),
-        ("phi", "deg", cfg.recovery_band_bank_deg),
-        ("h", "m", cfg.recovery_band_altitude_m),
-    ];
-    lon.iter()
-        .zip(&lat)
-        .map(|(o, a)| {
-            let controller = if o.controller == "policy" { label.to_string() } else { o.controller.clone() };
+    let opts = EvalOptions { episodes: Some(HELD_OUT_EPISODES), seed: HELD_OUT_SEED, ..EvalOptions::default() };
+    let channels = channels(cfg);
+    fly_agents(dir, scenario, label, with_pid, opts)?
+        .into_iter()
+        .map(|(controller, o, a)| {
             // Per episode: ψ, φ from the lateral flight, h from the longitudinal one.
             let per_episode: Vec<Vec<ChannelFigures>> = o
                 .episodes
@@ -307,30 +313,15 @@ fn fly_held_out(
                 .zip(&a.episodes)
                 .map(|(lon, lat)| figures(&lat.info.metrics).into_iter().chain(figures(&lon.info.metrics)).collect())
                 .collect();
-            let n = per_episode.len();
-            if n == 0 || per_episode.iter().any(|f| f.len() != channels.len()) {
+            if per_episode.is_empty() || per_episode.iter().any(|f| f.len() != channels.len()) {
                 return Err(RunError::failed("internal: a held-out flight without its figures"));
             }
             Ok(channels
                 .iter()
                 .enumerate()
-                .map(|(i, &(channel, unit, band))| {
-                    let m =
-                        |f: &dyn Fn(&ChannelFigures) -> f64| crate::stats::mean(per_episode.iter().map(|e| f(&e[i])));
-                    ChannelRow {
-                        channel: channel.into(),
-                        unit: unit.into(),
-                        controller: controller.clone(),
-                        episodes: n as u32,
-                        rmse: m(&|f| f.rmse),
-                        max_error: m(&|f| f.max_error),
-                        max_after_fault: m(&|f| f.max_transient),
-                        rmse_late: m(&|f| f.rmse_late),
-                        recovery_s: m(&|f| f.recovery_s),
-                        recovered: per_episode.iter().all(|e| e[i].recovered),
-                        recovered_share: m(&|f| f64::from(u8::from(f.recovered))),
-                        band,
-                    }
+                .map(|(i, c)| {
+                    let of_channel: Vec<ChannelFigures> = per_episode.iter().map(|e| e[i]).collect();
+                    ChannelRow::mean_of(&controller, c, &of_channel)
                 })
                 .collect())
         })

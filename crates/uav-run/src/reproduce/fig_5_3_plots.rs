@@ -318,14 +318,8 @@ mod tests {
     fn flight(name: &str, dt: f64) -> Flight {
         let t: Vec<f64> = (1..=(1.0 / dt).round() as usize).map(|k| k as f64 * dt).collect();
         let same = t.iter().map(|&x| [x, x]).collect::<Vec<_>>();
-        let axis = AxisFlight {
-            t: t.clone(),
-            refs: same.clone(),
-            meas: same.clone(),
-            surfaces: same.clone(),
-            errors: same,
-            figures: Vec::new(),
-        };
+        let axis =
+            AxisFlight { t: t.clone(), refs: same.clone(), meas: same.clone(), surfaces: same, figures: Vec::new() };
         Flight { controller: name.into(), lon: axis.clone(), lat: axis }
     }
 
