@@ -107,15 +107,18 @@ impl Default for FtcConfig {
 
 impl FtcConfig {
     /// The thesis-literal setting (preset `thesis`): the defaults with the agents acting at
-    /// every step, the observation's error scales at 20° and 20 m, its bank and roll-rate
-    /// scales at 45° and 30 deg/s and without the altitude reference's rate (5.18 as
-    /// printed), every error weight 1 and 100 healthy episodes (of the preset's 200).
+    /// every step, the observation's error scales at 20° and 20 m, its bank, roll-rate,
+    /// pitch and climb-rate scales at 45°, 30 deg/s, 20° and 20 m/s and without the altitude
+    /// reference's rate (5.18 as printed), every error weight 1 and 100 healthy episodes
+    /// (of the preset's 200).
     pub fn thesis() -> Self {
         let mut c = Self { action_repeat: 1, ..Self::default() };
         c.observation.angle_error_deg = 20.0;
         c.observation.altitude_error_m = 20.0;
         c.observation.angle_deg = 45.0;
         c.observation.roll_rate_deg_s = 30.0;
+        c.observation.pitch_deg = 20.0;
+        c.observation.climb_rate_m_s = 20.0;
         c.observation.climb_rate_reference = false;
         c.reward.mu[3] = 1.0;
         c.faults.healthy_episodes = 100;

@@ -37,9 +37,12 @@ pub struct ObservationConfig {
     /// Altitude error (m). Default 5 (20 in the thesis-literal setting): a scale of the
     /// errors a tracking controller must resolve, so that one metre moves the input by 0.2.
     pub altitude_error_m: f64,
-    /// Climb rate (m/s). Default 20.
+    /// Climb rate and the altitude reference's rate (m/s). Default 60 (20 in the
+    /// thesis-literal setting): as for the bank below, the clip hid the state past it, and on
+    /// a drawn 35 m altitude step the longitudinal agent pitched up to 70° and climbed at
+    /// 200 m/s while its inputs read 20° and 20 m/s (see the README's FTC section).
     pub climb_rate_m_s: f64,
-    /// Pitch angle (deg). Default 20.
+    /// Pitch angle (deg). Default 60 (20 in the thesis-literal setting), for the same reason.
     pub pitch_deg: f64,
     /// Pitch rate (deg/s). Default 20.
     pub pitch_rate_deg_s: f64,
@@ -77,8 +80,8 @@ impl Default for ObservationConfig {
         Self {
             altitude_m: 50.0,
             altitude_error_m: 5.0,
-            climb_rate_m_s: 20.0,
-            pitch_deg: 20.0,
+            climb_rate_m_s: 60.0,
+            pitch_deg: 60.0,
             pitch_rate_deg_s: 20.0,
             angle_deg: 90.0,
             angle_error_deg: 5.0,
@@ -253,6 +256,8 @@ mod tests {
         let c = ObservationConfig {
             altitude_error_m: 20.0,
             angle_error_deg: 20.0,
+            climb_rate_m_s: 20.0,
+            pitch_deg: 20.0,
             climb_rate_reference: false,
             ..ObservationConfig::default()
         };
